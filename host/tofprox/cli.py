@@ -1,0 +1,56 @@
+# SPDX-License-Identifier: MIT
+"""The ``tofprox`` command line: one entry point, one module per subcommand.
+
+Each subcommand lives in ``tofprox.commands.<name>`` and provides
+``register(subparsers)``, which adds its parser and sets ``func`` to a callable
+``func(args) -> int``. Add a new command by adding its module name to
+:data:`COMMANDS`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from tofprox import __version__
+from tofprox.errors import TofproxError
+
+__all__ = ["main", "build_parser", "COMMANDS"]
+
+#: Subcommand modules under tofprox.commands, in the order ``--help`` lists them.
+COMMANDS: list[str] = []
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The top-level parser with every registered subcommand."""
+    parser = argparse.ArgumentParser(
+        prog="tofprox",
+        description=(
+            "Detect objects near a robot arm with a TMF8820 time-of-flight sensor, "
+            "without detecting the robot. Run 'tofprox demo' to see the whole chain "
+            "on the simulator, no hardware needed."
+        ),
+    )
+    parser.add_argument("--version", action="version", version=f"tofprox {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in COMMANDS:
+        importlib.import_module(f"tofprox.commands.{name}").register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the CLI; returns the process exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except TofproxError as exc:
+        print(f"tofprox {args.command}: error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"tofprox {args.command}: interrupted", file=sys.stderr)
+        return 130

@@ -1,0 +1,2 @@
+# SPDX-License-Identifier: MIT
+"""One module per ``tofprox`` subcommand; see :mod:`tofprox.cli`."""
