@@ -1,0 +1,276 @@
+# SPDX-License-Identifier: MIT
+"""CaptureStore: the crash-safe, resumable SQLite file a reference sweep writes.
+
+One file holds one sweep: its metadata (grid, sensor id, boot counter, versions, frames per
+pose) and, per pose, the commanded and measured joint angles and every frame captured there.
+Each pose is written in ONE transaction, so a kill -9, a USB unplug or a robot protective stop
+loses at most the pose in progress; a pose is either fully present or absent. The database runs
+in WAL mode with ``synchronous=FULL``, so a committed pose also survives an OS crash.
+
+Layout (``schema_version`` 1)::
+
+    meta(key TEXT PRIMARY KEY, value TEXT)            -- JSON values
+    poses(pose_index INTEGER PRIMARY KEY, q_target TEXT, q_actual TEXT,
+          boot_counter INTEGER, t_host REAL, n_frames INTEGER)
+    frames(pose_index, frame_index, channel, sequence, t_start_us, t_end_us,
+           host_time_s, boot_counter, counts BLOB,   -- 128 x uint32 little endian
+           PRIMARY KEY (pose_index, frame_index))
+
+Histograms are stored as full 128-bin uint32 vectors (zeros where the device did not transfer
+a bin), which is what :meth:`CaptureStore.poses` yields.
+"""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterator, Sequence
+
+import numpy as np
+
+from tofprox.errors import ConfigError
+from tofprox.interfaces import N_BINS, Frame
+
+__all__ = ["CaptureStore", "PoseRecord", "STORE_SCHEMA_VERSION"]
+
+#: Version of the on-disk layout; bumped on any incompatible change.
+STORE_SCHEMA_VERSION = 1
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS poses (
+    pose_index INTEGER PRIMARY KEY,
+    q_target TEXT NOT NULL,
+    q_actual TEXT NOT NULL,
+    boot_counter INTEGER NOT NULL,
+    t_host REAL NOT NULL,
+    n_frames INTEGER NOT NULL
+);
+CREATE TABLE IF NOT EXISTS frames (
+    pose_index INTEGER NOT NULL REFERENCES poses(pose_index),
+    frame_index INTEGER NOT NULL,
+    channel INTEGER NOT NULL,
+    sequence INTEGER NOT NULL,
+    t_start_us INTEGER NOT NULL,
+    t_end_us INTEGER NOT NULL,
+    host_time_s REAL NOT NULL,
+    boot_counter INTEGER NOT NULL,
+    counts BLOB NOT NULL,
+    PRIMARY KEY (pose_index, frame_index)
+);
+"""
+
+_REQUIRED_META = ("grid", "sensor_id", "boot_counter", "firmware_version", "protocol_version",
+                  "n_frames")
+
+
+@dataclass(frozen=True)
+class PoseRecord:
+    """Everything stored for one pose.
+
+    Attributes
+    ----------
+    pose_index:
+        Index of the pose in the sweep plan (row-major over the grid, not the visiting order).
+    q_target:
+        Commanded joint angles, shape ``(6,)``, rad (the grid node).
+    q_actual:
+        Measured joint angles after settling, shape ``(6,)``, rad.
+    boot_counter:
+        Device boot counter while this pose was captured.
+    hists:
+        ``(n_frames, 128)`` uint32 histograms of the detection channel.
+    t_start_us, t_end_us:
+        ``(n_frames,)`` int64 device capture windows, µs.
+    """
+
+    pose_index: int
+    q_target: np.ndarray
+    q_actual: np.ndarray
+    boot_counter: int
+    hists: np.ndarray
+    t_start_us: np.ndarray
+    t_end_us: np.ndarray
+
+
+def _frame_counts128(frame: Frame) -> bytes:
+    full = np.zeros(N_BINS, dtype="<u4")
+    end = frame.first_bin + len(frame.counts)
+    if frame.first_bin < 0 or end > N_BINS:
+        raise ConfigError(f"frame covers bins {frame.first_bin}..{end - 1}, outside 0..127")
+    full[frame.first_bin:end] = np.asarray(frame.counts, dtype=np.uint32)
+    return full.tobytes()
+
+
+class CaptureStore:
+    """A reference-sweep capture file (SQLite).
+
+    Open an existing store with ``CaptureStore(path)``; create one with
+    :meth:`CaptureStore.create`. Use as a context manager or call :meth:`close`.
+
+    Parameters
+    ----------
+    path:
+        The ``.sqlite`` file.
+    readonly:
+        Open read-only (``build-model``, evaluation).
+    """
+
+    def __init__(self, path: str | Path, readonly: bool = False) -> None:
+        self.path = Path(path)
+        if not self.path.is_file():
+            raise ConfigError(f"capture store {self.path} does not exist",
+                              "run 'tofprox sweep' to create it, or check the path")
+        self._readonly = readonly
+        uri = f"file:{self.path.resolve()}?mode={'ro' if readonly else 'rw'}"
+        try:
+            self._db = sqlite3.connect(uri, uri=True, isolation_level=None)
+            if not readonly:
+                self._db.execute("PRAGMA journal_mode=WAL")
+                self._db.execute("PRAGMA synchronous=FULL")
+            rows = self._db.execute("SELECT key, value FROM meta").fetchall()
+        except sqlite3.DatabaseError as exc:
+            raise ConfigError(f"{self.path} is not a tofprox capture store ({exc})",
+                              "pass the .sqlite file written by 'tofprox sweep'") from exc
+        self._meta: dict[str, Any] = {k: json.loads(v) for k, v in rows}
+        version = self._meta.get("schema_version")
+        if version != STORE_SCHEMA_VERSION:
+            self._db.close()
+            raise ConfigError(
+                f"{self.path} has store schema version {version}, this tofprox reads "
+                f"{STORE_SCHEMA_VERSION}", "use the tofprox version that wrote it")
+
+    @classmethod
+    def create(cls, path: str | Path, meta: dict[str, Any]) -> "CaptureStore":
+        """Create a new, empty store with ``meta``; refuses to overwrite an existing file.
+
+        ``meta`` must contain at least ``grid``, ``sensor_id``, ``boot_counter``,
+        ``firmware_version``, ``protocol_version`` and ``n_frames``; every value must be JSON.
+        """
+        path = Path(path)
+        missing = [k for k in _REQUIRED_META if k not in meta]
+        if missing:
+            raise ConfigError(f"capture store metadata lacks {missing}")
+        if path.exists():
+            raise ConfigError(f"{path} already exists",
+                              "pass --resume to continue that sweep, or choose another output")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(path.name + ".creating")
+        tmp.unlink(missing_ok=True)
+        db = sqlite3.connect(tmp, isolation_level=None)
+        try:
+            db.execute("PRAGMA journal_mode=WAL")
+            db.executescript(_SCHEMA)
+            db.execute("BEGIN")
+            items = dict(meta, schema_version=STORE_SCHEMA_VERSION)
+            db.executemany("INSERT INTO meta(key, value) VALUES (?, ?)",
+                           [(k, json.dumps(v)) for k, v in items.items()])
+            db.execute("COMMIT")
+            db.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+        finally:
+            db.close()
+        for suffix in ("-wal", "-shm"):
+            Path(str(tmp) + suffix).unlink(missing_ok=True)
+        tmp.rename(path)  # atomic: a crash never leaves a half-initialised store at `path`
+        return cls(path)
+
+    # -- reading -------------------------------------------------------------------------------
+    @property
+    def meta(self) -> dict[str, Any]:
+        """The sweep metadata (a copy): grid, sensor_id, boot_counter, versions, n_frames, ..."""
+        return json.loads(json.dumps(self._meta))
+
+    def __len__(self) -> int:
+        return self._db.execute("SELECT COUNT(*) FROM poses").fetchone()[0]
+
+    def completed(self) -> set[int]:
+        """Indices of the poses already stored."""
+        return {r[0] for r in self._db.execute("SELECT pose_index FROM poses")}
+
+    def boot_counters(self) -> list[int]:
+        """Distinct device boot counters seen across the stored poses, in order of first use."""
+        rows = self._db.execute(
+            "SELECT boot_counter, MIN(pose_index) FROM poses GROUP BY boot_counter "
+            "ORDER BY MIN(t_host)").fetchall()
+        return [r[0] for r in rows]
+
+    def records(self) -> Iterator[PoseRecord]:
+        """Every stored pose with all its data, in pose-index order."""
+        poses = self._db.execute(
+            "SELECT pose_index, q_target, q_actual, boot_counter FROM poses ORDER BY pose_index"
+        ).fetchall()
+        for pose_index, q_target, q_actual, boot in poses:
+            rows = self._db.execute(
+                "SELECT counts, t_start_us, t_end_us FROM frames WHERE pose_index = ? "
+                "ORDER BY frame_index", (pose_index,)).fetchall()
+            hists = np.frombuffer(b"".join(r[0] for r in rows), dtype="<u4")
+            yield PoseRecord(
+                pose_index=pose_index,
+                q_target=np.asarray(json.loads(q_target), dtype=np.float64),
+                q_actual=np.asarray(json.loads(q_actual), dtype=np.float64),
+                boot_counter=boot,
+                hists=hists.reshape(len(rows), N_BINS).astype(np.uint32),
+                t_start_us=np.array([r[1] for r in rows], dtype=np.int64),
+                t_end_us=np.array([r[2] for r in rows], dtype=np.int64),
+            )
+
+    def poses(self) -> Iterator[tuple[int, np.ndarray, np.ndarray]]:
+        """``(pose_index, q, hists)`` per stored pose, in pose-index order.
+
+        ``q`` is the commanded grid node, shape ``(6,)``, rad (the measured angles are in
+        :meth:`records`); ``hists`` is ``(n_frames, 128)`` uint32.
+        """
+        for rec in self.records():
+            yield rec.pose_index, rec.q_target, rec.hists
+
+    # -- writing -------------------------------------------------------------------------------
+    def add_pose(self, pose_index: int, q_target: Sequence[float], q_actual: Sequence[float],
+                 frames: Sequence[Frame], t_host: float) -> None:
+        """Store one pose and all its frames atomically.
+
+        Raises :class:`ConfigError` if the pose is already stored (no duplicates) or if the
+        frame count differs from ``meta["n_frames"]``.
+        """
+        if self._readonly:
+            raise ConfigError(f"{self.path} was opened read-only")
+        n = int(self._meta["n_frames"])
+        if len(frames) != n:
+            raise ConfigError(f"pose {pose_index}: {len(frames)} frames, the sweep takes {n}")
+        boots = {f.boot_counter for f in frames}
+        if len(boots) != 1:
+            raise ConfigError(f"pose {pose_index}: frames from several device boots {boots}",
+                              "the device restarted during the pose; capture it again")
+        rows = [(pose_index, i, f.channel, f.sequence, f.t_start_us, f.t_end_us,
+                 f.host_time_s, f.boot_counter, _frame_counts128(f)) for i, f in enumerate(frames)]
+        db = self._db
+        db.execute("BEGIN IMMEDIATE")
+        try:
+            db.execute("INSERT INTO poses VALUES (?, ?, ?, ?, ?, ?)",
+                       (pose_index, json.dumps([float(x) for x in q_target]),
+                        json.dumps([float(x) for x in q_actual]), boots.pop(), t_host, n))
+            db.executemany("INSERT INTO frames VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)", rows)
+        except sqlite3.IntegrityError as exc:
+            db.execute("ROLLBACK")
+            raise ConfigError(f"pose {pose_index} is already in {self.path}") from exc
+        except BaseException:
+            db.execute("ROLLBACK")
+            raise
+        db.execute("COMMIT")
+
+    def set_meta(self, key: str, value: Any) -> None:
+        """Add or replace one metadata entry (JSON value)."""
+        self._db.execute("INSERT OR REPLACE INTO meta(key, value) VALUES (?, ?)",
+                         (key, json.dumps(value)))
+        self._meta[key] = json.loads(json.dumps(value))
+
+    def close(self) -> None:
+        """Close the database."""
+        self._db.close()
+
+    def __enter__(self) -> "CaptureStore":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
