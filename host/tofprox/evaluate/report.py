@@ -1,0 +1,173 @@
+# SPDX-License-Identifier: MIT
+"""The markdown report: every number computed in this run, with the paper's beside it."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from tofprox.evaluate.paper import PAPER
+
+__all__ = ["render_report", "fmt_rate"]
+
+
+def fmt_rate(r: dict | None, digits: int = 3) -> str:
+    """``0.789 (217/275)`` from a rate dict; ``n/a`` when there is nothing to rate."""
+    if not r or r["n"] == 0 or (isinstance(r["rate"], float) and math.isnan(r["rate"])):
+        return "n/a"
+    return f"{r['rate']:.{digits}f} ({r['k']}/{r['n']})"
+
+
+def _f(x: Any, digits: int = 2) -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "n/a"
+    return f"{x:.{digits}f}"
+
+
+def _checks(checks: dict[str, bool]) -> list[str]:
+    return [f"- {name.replace('_', ' ')}: **{'yes' if ok else 'NO'}**" for name, ok in checks.items()]
+
+
+def _claims(name: str) -> list[str]:
+    return [f"- paper: {c}" for c in PAPER[name].get("claims", [])]
+
+
+def _self_detection(n: dict) -> list[str]:
+    lines = [f"FPR on {n['n_rated']} of {n['n_test_poses']} random robot-only poses (those inside "
+             "every sub-sampled grid).", "",
+             "| interpolation | subsample | grid step (°) | reference poses | FPR (ours) |",
+             "|---|---:|---|---:|---|"]
+    for r in n["rows"]:
+        step = "×".join(f"{s:g}" for s in r["step_deg"])
+        lines.append(f"| {r['interpolation']} | {r['subsample']} | {step} | "
+                     f"{r['n_reference_poses']} | {fmt_rate(r['fpr'], 4)} |")
+    return lines + [""] + _claims("self_detection") + _checks(n["checks"])
+
+
+def _true_positive(n: dict) -> list[str]:
+    p = PAPER["true_positive"]
+    lines = ["| | ours | paper |", "|---|---|---|",
+             f"| TPR (all captures) | {fmt_rate(n['tpr'])} | {p['tpr']:.3f} ({p['n_captures']} "
+             "captures) |", "", "| object @ proximity | TPR (ours) |", "|---|---|"]
+    lines += [f"| {k} | {fmt_rate(v)} |" for k, v in n["by_condition"].items()]
+    edges = n["distance_edges_cm"]
+    heads = [f"{a:g}–{b:g}" for a, b in zip(edges, edges[1:])]
+    lines += ["", "TPR by distance from the sensor (cm):", "",
+              "| object | " + " | ".join(heads) + " |", "|---|" + "---:|" * len(heads)]
+    for kind, rates in n["by_object_distance"].items():
+        lines.append(f"| {kind} | " + " | ".join(
+            "n/a" if r["n"] == 0 else f"{r['rate']:.2f}" for r in rates) + " |")
+    return lines + [""] + _claims("true_positive")
+
+
+def _distance(n: dict) -> list[str]:
+    p = PAPER["distance"]
+    o, b = n["ours_cm"], n["baseline_cm"]
+    return ["| | ours | paper |", "|---|---|---|",
+            f"| MAE, our method (cm, over {o['n']} detections) | {_f(o['mae'])} | {p['mae_cm']} |",
+            f"| median abs. error, our method (cm) | {_f(o['median'])} | – |",
+            f"| bias, our method (cm) | {_f(o['bias'])} | – |",
+            f"| MAE, on-chip best of two (cm, {b['n']} captures) | {_f(b['mae'])} | – |",
+            f"| largest on-chip estimate (cm) | {_f(n['baseline_max_cm'])} | "
+            f"≈{p['baseline_max_cm']:g} (never beyond) |",
+            f"| on-chip estimates within the blind-spot limit | "
+            f"{fmt_rate(n['baseline_share_within_blind_spot'])} | all |",
+            ""] + _claims("distance")
+
+
+def _fov(n: dict) -> list[str]:
+    lines = ["Detection rate by proximity to the arm (pooled over objects and distances; heatmap "
+             "in fov.png):", "", "| proximity (cm) | detection rate |", "|---:|---|"]
+    lines += [f"| {k} | {fmt_rate(v)} |" for k, v in n["by_proximity_cm"].items()]
+    return lines + [""] + _claims("fov")
+
+
+def _nlos(n: dict) -> list[str]:
+    lines = ["| condition | FPR at the default t |", "|---|---|"]
+    lines += [f"| {k.replace('_', ' ')} | {fmt_rate(v)} |" for k, v in n["at_default_t"].items()]
+    return lines + [""] + _claims("nlos") + _checks(n["checks"])
+
+
+def _roc(n: dict) -> list[str]:
+    lines = ["| t | c | TPR | FPR |", "|---:|---:|---|---|"]
+    for r in n["over_t"] + n["over_c"]:
+        lines.append(f"| {r['t']:g} | {r['c']} | {fmt_rate(r['tpr'])} | {fmt_rate(r['fpr'])} |")
+    return lines + [""] + _claims("roc") + _checks(n["checks"])
+
+
+def _ablation(n: dict) -> list[str]:
+    p = PAPER["ablation"]
+    lines = ["| condition | TPR (ours) | TPR (paper) | FPR (ours) | FPR (paper) |",
+             "|---|---|---:|---|---:|"]
+    for name, r in n["rows"].items():
+        lines.append(f"| {name.replace('_', ' ')} | {fmt_rate(r['tpr'])} | {p[name]['tpr']:.3f} | "
+                     f"{fmt_rate(r['fpr'])} | {p[name]['fpr']:.3f} |")
+    return lines
+
+
+def _ambient(n: dict) -> list[str]:
+    p = PAPER["ambient"]
+    lines = [f"Reference swept under {n['reference_lighting']}; FPR on robot-only poses.", "",
+             "| lighting | paper lux | FPR base (ours) | base (paper) | no preproc. (ours) | "
+             "no preproc. (paper) |", "|---|---:|---|---:|---|---:|"]
+    for light, r in n["rows"].items():
+        lines.append(f"| {light} | {p['lux'][light]} | {fmt_rate(r['base'], 4)} | "
+                     f"{p['base'][light]:.4f} | {fmt_rate(r['no_preprocessing'], 4)} | "
+                     f"{p['no_preprocessing'][light]:.4f} |")
+    return lines
+
+
+SECTIONS = {
+    "self_detection": ("1. Self-detection rate vs reference sampling density", _self_detection,
+                       "self_detection.png"),
+    "true_positive": ("2. True positive rate by object and distance", _true_positive,
+                      "true_positive.png"),
+    "distance": ("3. Distance accuracy and the on-chip baseline", _distance, "distance.png"),
+    "fov": ("4. Field of view", _fov, "fov.png"),
+    "nlos": ("5. Non-line-of-sight objects", _nlos, "nlos.png"),
+    "roc": ("6. Operating points over t and c", _roc, "roc.png"),
+    "ablation": ("7. Ablation", _ablation, None),
+    "ambient": ("8. Ambient light", _ambient, None),
+}
+
+
+def render_report(results: dict[str, dict], meta: dict[str, Any]) -> str:
+    """The report as markdown.
+
+    Parameters
+    ----------
+    results:
+        Experiment name -> the numbers it returned (missing experiments are listed as not run).
+    meta:
+        ``preset``, ``config`` (path), ``seed``, ``digest``, ``runtime_s`` (this invocation),
+        ``experiment_runtime_s`` (per experiment, when computed), ``resumed`` (names loaded
+        from an earlier run).
+    """
+    lines = [
+        "# tofprox evaluation",
+        "",
+        "Every number below is computed on the simulator (tofprox.sim) with the method "
+        "(tofprox.method) in this run; the paper's numbers (Sifferman, Gupta, Gleicher, RA-L 2025) "
+        "stand beside them for comparison.",
+        "",
+        f"- preset: **{meta['preset']}**, config: `{meta['config']}`, seed {meta['seed']}, "
+        f"config digest `{meta['digest']}`",
+        f"- runtime of this invocation: **{meta['runtime_s']:.1f} s**"
+        + (f" (resumed; loaded from an earlier run: {', '.join(meta['resumed'])})"
+           if meta.get("resumed") else ""),
+    ]
+    times = meta.get("experiment_runtime_s") or {}
+    if times:
+        lines.append("- per experiment (s, incl. rendering it triggered): " + ", ".join(
+            f"{k} {v:.1f}" for k, v in times.items()))
+    lines.append("")
+    for name, (title, fn, png) in SECTIONS.items():
+        lines += [f"## {title}", ""]
+        if name not in results:
+            lines += ["Not run in this configuration.", ""]
+            continue
+        lines += fn(results[name])
+        if png:
+            lines += ["", f"![{name}]({png})"]
+        lines.append("")
+    return "\n".join(lines)

@@ -1,0 +1,33 @@
+# SPDX-License-Identifier: MIT
+"""The evaluation output directory: refuses to overwrite, refuses a different config, round-trips."""
+
+import numpy as np
+import pytest
+
+from tofprox.errors import ConfigError
+from tofprox.evaluate.store import OutputStore
+
+
+def test_new_dir_then_resume_rules(tmp_path):
+    out = tmp_path / "ev"
+    s = OutputStore(out, "abc", {"x": 1}, "quick", resume=False)
+    s.save_chunk("tpr", 0, {"counts": np.arange(6, dtype=np.uint32).reshape(2, 3)})
+    with pytest.raises(ConfigError, match="already holds an evaluation") as err:
+        OutputStore(out, "abc", {"x": 1}, "quick", resume=False)
+    assert "--resume" in str(err.value)
+    with pytest.raises(ConfigError, match="different configuration"):
+        OutputStore(out, "zzz", {"x": 2}, "quick", resume=True)
+    again = OutputStore(out, "abc", {"x": 1}, "quick", resume=True)
+    chunk = again.load_chunk("tpr", 0)
+    assert chunk["counts"].dtype == np.uint32 and chunk["counts"][1, 2] == 5
+    assert again.load_chunk("tpr", 1) is None
+
+
+def test_result_roundtrip_and_no_temp_files(tmp_path):
+    s = OutputStore(tmp_path, "d", {}, "full", resume=False)
+    assert not s.has_result("roc")
+    s.save_result("roc", {"tpr": np.float64(0.5), "n": np.int64(3)}, {"a": np.ones(3)})
+    assert s.has_result("roc")
+    numbers, arrays = s.load_result("roc")
+    assert numbers == {"tpr": 0.5, "n": 3} and arrays["a"].sum() == 3
+    assert not list(tmp_path.rglob("*.tmp"))
