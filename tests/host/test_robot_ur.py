@@ -1,0 +1,241 @@
+# SPDX-License-Identifier: MIT
+"""URRobot against test doubles at the ur_rtde boundary, and the probe against fake servers."""
+
+import math
+import socket
+import struct
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from tofprox.errors import RobotError
+from tofprox.robot.ur import URRobot, call_with_deadline, probe_rtde
+from tofprox.sweep import Envelope
+
+ENV = Envelope(q_min=(-math.pi,) * 6, q_max=(math.pi,) * 6, max_speed=1.0, max_accel=1.0)
+
+
+class FakeArm:
+    """Shared state of the fake controller: joint angles and a controller clock."""
+
+    def __init__(self):
+        self.q = [0.0, -1.5, 0.0, -1.5, 0.0, 0.0]
+        self.ts = 100.0
+        self.connected = True
+        self.protective_stop = False
+        self.moves = []
+
+
+class FakeReceive:
+    def __init__(self, arm, host):
+        self.arm = arm
+        self.host = host
+
+    def getActualQ(self):
+        return list(self.arm.q)
+
+    def getTimestamp(self):
+        self.arm.ts += 0.008
+        return self.arm.ts
+
+    def isConnected(self):
+        return self.arm.connected
+
+    def getSafetyMode(self):
+        return 3 if self.arm.protective_stop else 1
+
+    def isProtectiveStopped(self):
+        return self.arm.protective_stop
+
+    def isEmergencyStopped(self):
+        return False
+
+    def disconnect(self):
+        pass
+
+
+class FakeControl:
+    def __init__(self, arm, host):
+        self.arm = arm
+
+    def moveJ(self, q, speed, accel):
+        if self.arm.protective_stop:
+            return False
+        self.arm.moves.append((list(q), speed, accel))
+        self.arm.q = list(q)
+        return True
+
+    def isConnected(self):
+        return self.arm.connected
+
+    def stopJ(self, a):
+        self.arm.moves.append(("stop", a))
+
+    def disconnect(self):
+        pass
+
+
+def make(arm, **kw):
+    counts = {"recv": 0, "ctrl": 0}
+
+    def recv(host):
+        counts["recv"] += 1
+        arm.connected = True
+        return FakeReceive(arm, host)
+
+    def ctrl(host):
+        counts["ctrl"] += 1
+        return FakeControl(arm, host)
+
+    robot = URRobot("10.0.0.2", envelope=ENV, control_factory=ctrl, receive_factory=recv,
+                    probe=False, connect_timeout_s=1.0, **kw)
+    return robot, counts
+
+
+def test_move_and_joint_state_through_ur_rtde_calls():
+    arm = FakeArm()
+    robot, _ = make(arm)
+    target = [0.1, -1.4, 0.2, -1.0, 0.5, 0.3]
+    robot.move_to(target, 0.5, 0.4)
+    assert arm.moves == [(target, 0.5, 0.4)]
+    s1 = robot.joint_state()
+    s2 = robot.joint_state()
+    np.testing.assert_allclose(s1.q, target)
+    assert s2.t > s1.t  # controller timestamps, mapped to host time
+    robot.stop()
+    assert arm.moves[-1] == ("stop", 2.0)
+
+
+def test_envelope_refuses_before_any_motion():
+    arm = FakeArm()
+    robot, _ = make(arm)
+    with pytest.raises(RobotError, match="outside the envelope"):
+        robot.move_to([4.0, 0, 0, 0, 0, 0], 0.5, 0.5)
+    with pytest.raises(RobotError, match="caps"):
+        robot.move_to([0.0] * 6, 3.0, 0.5)
+    arm.q = [0.0, 0.0, 0.0, 0.0, 0.0, 3.5]  # robot currently outside the box
+    with pytest.raises(RobotError, match="current position"):
+        robot.move_to([0.0] * 6, 0.5, 0.5)
+    assert arm.moves == []
+
+
+def test_protective_stop_gives_clear_error():
+    arm = FakeArm()
+    robot, _ = make(arm)
+    arm.protective_stop = True
+    with pytest.raises(RobotError, match="PROTECTIVE STOP") as exc:
+        robot.move_to([0.0] * 6, 0.5, 0.5)
+    assert "teach pendant" in str(exc.value)
+
+
+def test_reconnects_after_connection_loss():
+    arm = FakeArm()
+    robot, counts = make(arm)
+    assert counts == {"recv": 1, "ctrl": 1}
+    arm.connected = False
+    robot.joint_state()
+    assert counts == {"recv": 2, "ctrl": 2}
+
+
+def test_reconnect_failure_is_clear():
+    arm = FakeArm()
+    robot, _ = make(arm)
+    arm.connected = False
+
+    def refuse(host):
+        raise RuntimeError("Could not connect to robot at 10.0.0.2:30004, verify the IP")
+
+    robot._receive_factory = refuse
+    with pytest.raises(RobotError, match="could not reconnect.*verify the IP"):
+        robot.joint_state()
+
+
+def test_hanging_constructor_hits_our_deadline():
+    release = threading.Event()
+
+    def hang(host):
+        release.wait(30)
+        return FakeReceive(FakeArm(), host)
+
+    t0 = time.monotonic()
+    with pytest.raises(RobotError, match="did not return within 0.3 s"):
+        URRobot("10.0.0.2", receive_factory=hang, control_factory=hang, probe=False,
+                connect_timeout_s=0.3)
+    assert time.monotonic() - t0 < 2.0
+    release.set()
+
+
+def test_call_with_deadline_wraps_errors():
+    with pytest.raises(RobotError, match="boom"):
+        call_with_deadline(lambda: (_ for _ in ()).throw(RuntimeError("boom")), 1.0, "x")
+
+
+def _server(answer: bool):
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    srv.listen(4)
+    conns = []
+
+    def run():
+        while True:
+            try:
+                c, _ = srv.accept()
+            except OSError:
+                return
+            conns.append(c)
+            if answer:
+                data = c.recv(16)
+                assert struct.unpack(">HBH", data[:5]) == (5, 86, 2)
+                c.sendall(struct.pack(">HBB", 4, 86, 1))
+
+    threading.Thread(target=run, daemon=True).start()
+    return srv, conns
+
+
+def test_probe_rtde_against_fake_servers():
+    srv, _ = _server(answer=True)
+    probe_rtde("127.0.0.1", srv.getsockname()[1], 2.0)
+    srv.close()
+    silent, _ = _server(answer=False)
+    t0 = time.monotonic()
+    with pytest.raises(RobotError, match="did not answer the RTDE handshake"):
+        probe_rtde("127.0.0.1", silent.getsockname()[1], 0.5)
+    assert time.monotonic() - t0 < 2.0
+    silent.close()
+    free = socket.socket()
+    free.bind(("127.0.0.1", 0))
+    port = free.getsockname()[1]
+    free.close()
+    with pytest.raises(RobotError, match="cannot reach"):
+        probe_rtde("127.0.0.1", port, 0.5)
+
+
+def test_real_ur_rtde_against_silent_controller_does_not_hang():
+    """The real ur_rtde constructor hangs holding the GIL; our RTDE probe must fire first."""
+    pytest.importorskip("rtde_receive")
+    code = textwrap.dedent("""
+        import socket, sys, time
+        srv = socket.socket(); srv.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            srv.bind(("127.0.0.1", 30004))
+        except OSError:
+            print("PORT-BUSY"); sys.exit(0)
+        srv.listen(4)
+        from tofprox.robot.ur import URRobot
+        from tofprox.errors import RobotError
+        t0 = time.monotonic()
+        try:
+            URRobot("127.0.0.1", connect_timeout_s=1.0, control=False)
+        except RobotError as e:
+            print("ROBOT-ERROR", round(time.monotonic() - t0, 2), e)
+    """)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=60).stdout
+    if "PORT-BUSY" in out:
+        pytest.skip("127.0.0.1:30004 is in use on this machine")
+    assert "ROBOT-ERROR" in out and "did not answer the RTDE handshake" in out, out
