@@ -1,0 +1,188 @@
+// SPDX-License-Identifier: MIT
+#pragma once
+// Register-level TMF8820 driver, written from shared docs tmf8820.md. Portable C++ (no Arduino),
+// no heap; talks to the chip only through I2cBus and measures time only through Clock.
+//
+// Typical use (what firmware/lib/app does):
+//   begin(image)                      power up, detect app, download the ams image if needed
+//   setShortRange(true)               0x6E, checks ACTIVE_RANGE
+//   loadCalibration(cal) or factoryCalibrate(cal)
+//   configure(cfg)                    common config page 0x16 -> fields -> 0x15
+//   start()                           INT_ENAB, MEASURE (expects 0x01 ACCEPTED)
+//   readMeasurement(...) repeatedly   30 histogram packets + result frame
+//   stop()
+// After any failure, recover() re-initialises the sensor without a board reset.
+
+#include <stdint.h>
+
+#include "histogram_assembler.h"
+#include "image_source.h"
+#include "tmf8820_bus.h"
+#include "tmf8820_regs.h"
+#include "tmf8820_status.h"
+
+namespace tmf8820 {
+
+/// APPID..BUILD (registers 0x00-0x03).
+struct AppInfo {
+  uint8_t app_id = 0;
+  uint8_t minor = 0;
+  uint8_t patch = 0;
+  uint8_t build = 0;
+  bool isBootloader() const { return app_id == appid::kBootloader; }
+  bool isApp() const { return app_id == appid::kMeasurementApp; }
+  bool supportsShortRange() const { return (build & appid::kBuildShortRangeBit) != 0; }
+};
+
+/// Settings written to the common config page (tmf8820.md §6.3).
+struct MeasureConfig {
+  uint16_t period_ms = 33;         ///< repetition period, ms
+  uint16_t kilo_iterations = 537;  ///< x1024 VCSEL iterations per measurement
+  uint8_t spad_map_id = 1;         ///< 1 = 3x3 normal
+  bool hist_dump = true;           ///< raw histogram dump (HIST_DUMP bit 0)
+};
+
+/// Part of the result frame (RID 0x10) the host can use; zones 1-9 of the 3x3 map.
+struct ResultSummary {
+  uint8_t result_number = 0;
+  int8_t temperature_c = 0;
+  uint8_t valid_results = 0;
+  uint32_t sys_tick = 0;               ///< 5 MHz ticks; valid only if bit 0 is set
+  uint16_t distance_mm[2][9] = {};     ///< [object][zone-1]
+  uint8_t confidence[2][9] = {};
+};
+
+/// When the sensor captured a measurement, on the MCU clock (µs).
+struct CaptureTiming {
+  uint32_t start_us = 0;  ///< sensor released to measure: MEASURE accepted, or previous result read
+  uint32_t end_us = 0;    ///< first histogram packet of this measurement seen in INT_STATUS
+};
+
+/// Separate failure counters (house-style §6); never reset except by clearCounters().
+struct Counters {
+  uint16_t i2c_nack = 0;
+  uint16_t i2c_timeout = 0;
+  uint16_t i2c_bus_error = 0;
+  uint16_t bootloader_checksum = 0;  ///< command frames refused with the checksum status
+  uint16_t chunk_retries = 0;        ///< W_RAM chunks re-sent
+  uint16_t command_errors = 0;       ///< app command error status
+  uint16_t command_warnings = 0;     ///< app command finished with a warning status 0x0A-0x0D
+  uint16_t bootloader_errors = 0;    ///< bootloader error status other than the checksum one
+  uint16_t interrupt_timeouts = 0;
+  uint16_t packet_header_errors = 0;
+  uint16_t tid_gaps = 0;
+  uint16_t downloads = 0;            ///< successful image downloads
+  uint16_t recoveries = 0;           ///< recover() calls that brought the sensor back
+};
+
+/// Timeouts in µs (defaults from tmf8820.md §3, §5.2, §6.1; the longest used by any driver).
+struct Timeouts {
+  uint32_t cpu_ready_us = 20000;
+  uint32_t bootloader_cmd_us = 20000;
+  uint32_t app_start_us = 20000;
+  uint32_t command_us = 30000;
+  uint32_t write_config_us = 40000;
+  uint32_t range_switch_us = 100000;
+  uint32_t calibration_us = 4000000;
+  uint32_t packet_us = 50000;        ///< between histogram packets / to the result
+  uint32_t first_packet_extra_us = 200000;  ///< added to period + ranging estimate
+  uint32_t poll_interval_us = 100;
+};
+
+class Tmf8820 {
+ public:
+  Tmf8820(I2cBus& bus, Clock& clock, uint8_t addr7 = kDefaultAddress)
+      : bus_(bus), clock_(clock), addr_(addr7) {}
+
+  Timeouts& timeouts() { return timeouts_; }
+  const Counters& counters() const { return counters_; }
+  void clearCounters() { counters_ = Counters(); }
+  /// Chunk retries for a refused W_RAM (and ADDR_RAM) frame before giving up.
+  static constexpr uint8_t kChunkRetries = 3;
+
+  /// pon (keeping powerup_select bits 5:4) and poll for cpu_ready (double read of ENABLE).
+  Status powerUp();
+  /// Read APPID..BUILD.
+  Status readAppInfo(AppInfo& info);
+  /// Read the 4-byte serial number (0x1C..0x1F, LE).
+  Status readSerial(uint32_t& serial);
+  /// Power up; if the measurement app already runs (ENABLE 0x61 and APPID 0x03, warm start)
+  /// skip the download, else download `image`. `warm` tells which happened.
+  Status begin(const ImageSource& image, bool* warm = nullptr);
+  /// Bootloader download: DOWNLOAD_INIT, ADDR_RAM, W_RAM chunks (retried), RAMREMAP_RESET, wait
+  /// for APPID 0x03 and ENABLE 0x61.
+  Status downloadImage(const ImageSource& image);
+  /// 0x6E (short) or 0x6F (long range); checks ACTIVE_RANGE.
+  Status setShortRange(bool short_range);
+  /// Load the common page, write the fields of `cfg`, write the page.
+  Status configure(const MeasureConfig& cfg);
+  /// Load the common page and read the fields back.
+  Status readConfig(MeasureConfig& cfg);
+  /// Factory calibration (command 0x20, histogram dump off, `kilo_iterations` 4000 as DS says),
+  /// then read the 188-byte result back with 0x19 into `cal_out`. Leaves the page with the
+  /// calibration settings: call configure() afterwards.
+  Status factoryCalibrate(const MeasureConfig& cfg, uint8_t cal_out[kCalibrationBytes]);
+  /// Restore a stored calibration: 0x19, write 0x24..0xDF, 0x15.
+  Status loadCalibration(const uint8_t cal[kCalibrationBytes]);
+  /// Clear interrupts, enable result + histogram interrupts, MEASURE (expects 0x01).
+  Status start();
+  /// STOP (0xFF), wait for OK, clear interrupts.
+  Status stop();
+  bool measuring() const { return measuring_; }
+  /// Status byte of the last refused bootloader command (0 if none).
+  uint8_t lastBootloaderStatus() const { return last_bl_status_; }
+  /// Assumed bootloader status for a bad checksum. UNCERTAIN (tmf8820.md §16.8): the sources
+  /// do not state it; every non-zero status is treated as a refusal and retried.
+  static constexpr uint8_t kBlStatusChecksum = 0x02;
+  /// Read one measurement in blocking dump mode: 30 histogram packets (fed to `assembler`, kept
+  /// channels go to `sink`) and the result frame. `result` and `timing` may be null.
+  Status readMeasurement(HistogramAssembler& assembler, HistogramSink& sink,
+                         ResultSummary* result, CaptureTiming* timing);
+  /// Bring the sensor back after an error: stop if possible, re-detect, download again if the
+  /// app was lost, re-apply range, calibration (if given) and configuration. Does not start.
+  Status recover(const ImageSource& image, bool short_range, const MeasureConfig& cfg,
+                 const uint8_t* cal);
+  /// Ranging-time estimate for the timeout, µs (tmf8820.md §11 table, linear).
+  static uint32_t rangingTimeUs(uint16_t kilo_iterations);
+
+  // Register access (chunked to the bus's transfer limit; public for tests and tools).
+  Status writeRegs(uint8_t reg, const uint8_t* data, uint8_t len);
+  Status readRegs(uint8_t reg, uint8_t* data, uint8_t len);
+  Status writeReg(uint8_t reg, uint8_t value) { return writeRegs(reg, &value, 1); }
+  Status readReg(uint8_t reg, uint8_t& value) { return readRegs(reg, &value, 1); }
+
+ private:
+  Status count(Status s);
+  Status waitEnable(uint8_t want, uint32_t timeout_us);
+  Status waitAppRunning();
+  // Bootloader
+  Status blCommand(uint8_t cmd, const uint8_t* data, uint8_t len);
+  Status blCommandFromImage(const ImageSource& image, uint32_t offset, uint8_t len);
+  Status blWaitReady();
+  Status blSendFrame(uint8_t cmd, uint8_t len, const uint8_t* data, const ImageSource* image,
+                     uint32_t offset);
+  // App
+  Status appCommand(uint8_t cmd, uint32_t timeout_us, bool accepted_is_done = false,
+                    uint8_t* final_status = nullptr);
+  Status loadPage(uint8_t cmd, uint8_t cid);
+  Status waitInterrupt(uint8_t mask, uint32_t timeout_us, uint8_t& got);
+  Status readPacket(uint8_t expected_packet, bool first);
+  Status readResult(ResultSummary* result);
+  bool expired(uint32_t t0, uint32_t timeout_us) { return clock_.micros() - t0 >= timeout_us; }
+
+  I2cBus& bus_;
+  Clock& clock_;
+  uint8_t addr_;
+  Timeouts timeouts_;
+  Counters counters_;
+  bool measuring_ = false;
+  uint16_t period_ms_ = 33;
+  uint16_t kilo_iterations_ = 537;
+  bool have_tid_ = false;
+  uint8_t last_tid_ = 0;
+  uint8_t last_bl_status_ = 0;
+  uint32_t released_us_ = 0;  // when the sensor was last released to measure
+  uint8_t scratch_[hist::kPacketBytes + 1];  // one histogram packet / result frame
+};
+
+}  // namespace tmf8820

@@ -1,0 +1,57 @@
+// SPDX-License-Identifier: MIT
+#pragma once
+// Test rig: the real driver on the emulated TMF8820 with one simulated clock.
+
+#include <map>
+#include <vector>
+
+#include "emulated_bus.h"
+#include "synthetic_image.h"
+#include "tmf8820.h"
+#include "tmf8820_emulator.h"
+
+struct RecordingSink : tmf8820::HistogramSink {
+  std::map<int, std::vector<uint32_t>> channels;
+  std::vector<int> order;
+  int first_bin = -1;
+  void onChannel(uint8_t channel, uint8_t first, const tmf8820::ChannelCounts& counts) override {
+    std::vector<uint32_t> v;
+    for (uint8_t i = 0; i < counts.size(); ++i) v.push_back(counts[i]);
+    channels[channel] = v;
+    order.push_back(channel);
+    first_bin = first;
+  }
+};
+
+struct Rig {
+  explicit Rig(const tmf8820emu::Options& o = tmf8820emu::Options(), uint32_t scl_hz = 400000,
+               uint8_t max_transfer = 32)
+      : emu(o), clock(emu), bus(emu, clock, scl_hz, max_transfer), image_bytes(tmf8820emu::syntheticImage()),
+        image(image_bytes.data(), static_cast<uint32_t>(image_bytes.size())), drv(bus, clock) {
+    emu.powerOn();
+  }
+  tmf8820emu::Emulator emu;
+  tmf8820emu::SimClock clock;
+  tmf8820emu::EmulatedBus bus;
+  std::vector<uint8_t> image_bytes;
+  tmf8820::MemoryImage image;
+  tmf8820::Tmf8820 drv;
+  uint8_t plane_buffer[1600] = {};
+  tmf8820::HistogramAssembler assembler{plane_buffer, sizeof(plane_buffer)};
+
+  /// Boot, short range, configure for dumping, start.
+  tmf8820::Status bootAndStart(const tmf8820::MeasureConfig& cfg = dumpConfig()) {
+    tmf8820::Status s = drv.begin(image);
+    if (s == tmf8820::Status::kOk) s = drv.setShortRange(true);
+    if (s == tmf8820::Status::kOk) s = drv.configure(cfg);
+    if (s == tmf8820::Status::kOk) s = drv.start();
+    return s;
+  }
+  static tmf8820::MeasureConfig dumpConfig() {
+    tmf8820::MeasureConfig c;
+    c.period_ms = 10;
+    c.kilo_iterations = 50;
+    c.hist_dump = true;
+    return c;
+  }
+};

@@ -1,0 +1,207 @@
+// SPDX-License-Identifier: MIT
+// Configuration, range, calibration, measurement frames, trimming, faults and recovery.
+#include <doctest/doctest.h>
+
+#include <cstring>
+
+#include "driver_rig.h"
+
+using tmf8820::Status;
+
+namespace {
+// A per-measurement pattern that uses all three byte planes.
+void rampFeed(void*, uint32_t index, uint32_t counts[tmf8820emu::kChannels][tmf8820emu::kBins]) {
+  for (int c = 0; c < tmf8820emu::kChannels; ++c)
+    for (int b = 0; b < tmf8820emu::kBins; ++b)
+      counts[c][b] = (static_cast<uint32_t>(index) * 1000003u + static_cast<uint32_t>(c) * 65793u +
+                      static_cast<uint32_t>(b) * 131071u) & 0xFFFFFFu;
+}
+}  // namespace
+
+TEST_CASE("configuration round trip through the common config page") {
+  Rig rig;
+  REQUIRE(rig.drv.begin(rig.image) == Status::kOk);
+  tmf8820::MeasureConfig cfg;
+  cfg.period_ms = 230;
+  cfg.kilo_iterations = 4000;
+  cfg.spad_map_id = 6;
+  cfg.hist_dump = true;
+  REQUIRE(rig.drv.configure(cfg) == Status::kOk);
+  CHECK(rig.emu.periodMs() == 230);
+  CHECK(rig.emu.kiloIterations() == 4000);
+  CHECK(rig.emu.spadMapId() == 6);
+  CHECK(rig.emu.histDump() == 0x01);
+  tmf8820::MeasureConfig back;
+  REQUIRE(rig.drv.readConfig(back) == Status::kOk);
+  CHECK(back.period_ms == 230);
+  CHECK(back.kilo_iterations == 4000);
+  CHECK(back.spad_map_id == 6);
+  CHECK(back.hist_dump);
+}
+
+TEST_CASE("an invalid SPAD map is refused by the device with ERR_CONFIG") {
+  Rig rig;
+  REQUIRE(rig.drv.begin(rig.image) == Status::kOk);
+  tmf8820::MeasureConfig cfg;
+  cfg.spad_map_id = 5;  // TMF8821 only
+  CHECK(rig.drv.configure(cfg) == Status::kCommandError);
+  CHECK(rig.drv.counters().command_errors == 1);
+  CHECK(rig.emu.spadMapId() == 1);
+}
+
+TEST_CASE("short range: accepted, or reported unsupported by ACTIVE_RANGE") {
+  Rig rig;
+  REQUIRE(rig.drv.begin(rig.image) == Status::kOk);
+  REQUIRE(rig.drv.setShortRange(true) == Status::kOk);
+  CHECK(rig.emu.activeRange() == 0x6E);
+  tmf8820emu::Options o;
+  o.short_range_supported = false;
+  Rig old(o);
+  REQUIRE(old.drv.begin(old.image) == Status::kOk);
+  CHECK(old.drv.setShortRange(true) == Status::kShortRangeUnsupported);
+}
+
+TEST_CASE("factory calibration, read back, and restore after a power cycle") {
+  Rig rig;
+  REQUIRE(rig.drv.begin(rig.image) == Status::kOk);
+  uint8_t cal[tmf8820::kCalibrationBytes];
+  REQUIRE(rig.drv.factoryCalibrate(tmf8820::MeasureConfig(), cal) == Status::kOk);
+  CHECK(rig.emu.kiloIterations() == 4000);  // DS: calibrate at 4000 kilo-iterations
+  CHECK(rig.emu.histDump() == 0);
+  CHECK(cal[0x06] == (4000 & 0xFF));
+  CHECK(std::memcmp(cal, rig.emu.calibration(), sizeof(cal)) == 0);
+  rig.emu.powerOff();
+  rig.emu.powerOn();
+  REQUIRE(rig.drv.begin(rig.image) == Status::kOk);
+  CHECK_FALSE(rig.emu.hasCalibration());
+  REQUIRE(rig.drv.loadCalibration(cal) == Status::kOk);
+  CHECK(rig.emu.hasCalibration());
+  CHECK(std::memcmp(cal, rig.emu.calibration(), sizeof(cal)) == 0);
+}
+
+TEST_CASE("a full frame gives exactly the counts the emulator was fed") {
+  Rig rig;
+  rig.emu.setHistogramCallback(rampFeed, nullptr);
+  REQUIRE(rig.bootAndStart() == Status::kOk);
+  REQUIRE(rig.assembler.setTrim(0, 80, 0x3FF) == Status::kOk);
+  for (uint32_t frame = 0; frame < 3; ++frame) {
+    RecordingSink sink;
+    tmf8820::ResultSummary result;
+    tmf8820::CaptureTiming timing;
+    REQUIRE(rig.drv.readMeasurement(rig.assembler, sink, &result, &timing) == Status::kOk);
+    uint32_t fed[tmf8820emu::kChannels][tmf8820emu::kBins];
+    rig.emu.histogramFor(frame, fed);
+    REQUIRE(sink.channels.size() == 10);
+    for (int c = 0; c < 10; ++c) {
+      REQUIRE(sink.channels[c].size() == 80);
+      for (int i = 0; i < 80; ++i) REQUIRE(sink.channels[c][static_cast<size_t>(i)] == fed[c][i]);
+    }
+    CHECK(sink.order == std::vector<int>({0, 1, 2, 3, 4, 5, 6, 7, 8, 9}));
+    CHECK(result.result_number == frame);
+    CHECK((result.sys_tick & 1u) == 1u);
+    CHECK(timing.end_us > timing.start_us);
+  }
+  CHECK(rig.drv.counters().tid_gaps == 0);
+  CHECK(rig.drv.counters().packet_header_errors == 0);
+  CHECK(rig.emu.stats().packets_published == 90);
+}
+
+TEST_CASE("trimming to a bin range and a channel mask keeps exactly those counts") {
+  Rig rig;
+  rig.emu.setHistogramCallback(rampFeed, nullptr);
+  REQUIRE(rig.bootAndStart() == Status::kOk);
+  const uint16_t mask = (1u << 0) | (1u << 5) | (1u << 9);
+  REQUIRE(rig.assembler.setTrim(7, 21, mask) == Status::kOk);
+  RecordingSink sink;
+  REQUIRE(rig.drv.readMeasurement(rig.assembler, sink, nullptr, nullptr) == Status::kOk);
+  uint32_t fed[tmf8820emu::kChannels][tmf8820emu::kBins];
+  rig.emu.histogramFor(0, fed);
+  CHECK(sink.order == std::vector<int>({0, 5, 9}));
+  CHECK(sink.first_bin == 7);
+  for (int c : {0, 5, 9}) {
+    REQUIRE(sink.channels[c].size() == 21);
+    for (int i = 0; i < 21; ++i) CHECK(sink.channels[c][static_cast<size_t>(i)] == fed[c][7 + i]);
+  }
+}
+
+TEST_CASE("a trim that does not fit the plane buffer is refused and the old one kept") {
+  uint8_t small[320];
+  tmf8820::HistogramAssembler a(small, sizeof(small));
+  CHECK(a.setTrim(1, 80, 0x002) == Status::kOk);             // 160 B
+  CHECK(a.setTrim(1, 80, 0x006) == Status::kOk);             // 320 B
+  CHECK(a.setTrim(1, 80, 0x00E) == Status::kBufferTooSmall); // 480 B
+  CHECK(a.channelMask() == 0x006);
+  CHECK(a.setTrim(100, 40, 0x002) == Status::kWrongState);   // past bin 127
+  CHECK(a.setTrim(1, 10, 0x400) == Status::kWrongState);     // channel 10 does not exist
+  CHECK(tmf8820::HistogramAssembler::bytesNeeded(80, 0x3FF) == 1600);
+}
+
+TEST_CASE("an I2C NACK mid-frame is reported, and recover() brings the sensor back") {
+  Rig rig;
+  REQUIRE(rig.bootAndStart() == Status::kOk);
+  REQUIRE(rig.assembler.setTrim(1, 80, 0x3FF) == Status::kOk);
+  RecordingSink sink;
+  rig.emu.nackNext(1, 40);
+  CHECK(rig.drv.readMeasurement(rig.assembler, sink, nullptr, nullptr) == Status::kI2cNack);
+  CHECK(rig.drv.counters().i2c_nack == 1);
+  REQUIRE(rig.drv.recover(rig.image, true, Rig::dumpConfig(), nullptr) == Status::kOk);
+  CHECK(rig.drv.counters().recoveries == 1);
+  REQUIRE(rig.drv.start() == Status::kOk);
+  RecordingSink again;
+  CHECK(rig.drv.readMeasurement(rig.assembler, again, nullptr, nullptr) == Status::kOk);
+  CHECK(again.channels.size() == 10);
+}
+
+TEST_CASE("an I2C timeout is reported and counted, then recovery works") {
+  Rig rig;
+  REQUIRE(rig.bootAndStart() == Status::kOk);
+  REQUIRE(rig.assembler.setTrim(1, 80, 0x3FF) == Status::kOk);
+  RecordingSink sink;
+  rig.bus.failNext(tmf8820::I2cStatus::kTimeout, 1, 10);
+  CHECK(rig.drv.readMeasurement(rig.assembler, sink, nullptr, nullptr) == Status::kI2cTimeout);
+  CHECK(rig.drv.counters().i2c_timeout == 1);
+  REQUIRE(rig.drv.recover(rig.image, true, Rig::dumpConfig(), nullptr) == Status::kOk);
+  REQUIRE(rig.drv.start() == Status::kOk);
+  CHECK(rig.drv.readMeasurement(rig.assembler, sink, nullptr, nullptr) == Status::kOk);
+}
+
+TEST_CASE("a stuck sensor gives an interrupt timeout, and recovery after a lost app downloads again") {
+  Rig rig;
+  REQUIRE(rig.bootAndStart() == Status::kOk);
+  REQUIRE(rig.assembler.setTrim(1, 80, 0x3FF) == Status::kOk);
+  rig.emu.setStuck(true);
+  RecordingSink sink;
+  CHECK(rig.drv.readMeasurement(rig.assembler, sink, nullptr, nullptr) == Status::kInterruptTimeout);
+  CHECK(rig.drv.counters().interrupt_timeouts == 1);
+  rig.emu.setStuck(false);
+  rig.emu.powerOff();  // e.g. a brown-out of the sensor only
+  rig.emu.powerOn();
+  REQUIRE(rig.drv.recover(rig.image, true, Rig::dumpConfig(), nullptr) == Status::kOk);
+  CHECK(rig.drv.counters().downloads == 2);
+  REQUIRE(rig.drv.start() == Status::kOk);
+  CHECK(rig.drv.readMeasurement(rig.assembler, sink, nullptr, nullptr) == Status::kOk);
+}
+
+TEST_CASE("commands in the wrong state: the driver refuses, the emulator rejects") {
+  Rig rig;
+  REQUIRE(rig.bootAndStart() == Status::kOk);
+  CHECK(rig.drv.start() == Status::kWrongState);
+  CHECK(rig.drv.configure(Rig::dumpConfig()) == Status::kWrongState);
+  // Bypass the driver: LOAD_CONFIG while measuring is rejected by the device.
+  const uint8_t cmd[] = {0x08, 0x16};
+  REQUIRE(rig.emu.write(0x41, cmd, 2));
+  rig.clock.advanceUs(1000);
+  CHECK(rig.emu.peek(0x08) == 0x03);
+  REQUIRE(rig.drv.stop() == Status::kOk);
+  CHECK_FALSE(rig.emu.measuring());
+}
+
+TEST_CASE("measurement with dump off is refused by the driver as a packet-order error") {
+  Rig rig;
+  tmf8820::MeasureConfig cfg = Rig::dumpConfig();
+  cfg.hist_dump = false;
+  REQUIRE(rig.bootAndStart(cfg) == Status::kOk);
+  REQUIRE(rig.assembler.setTrim(1, 80, 0x3FF) == Status::kOk);
+  RecordingSink sink;
+  CHECK(rig.drv.readMeasurement(rig.assembler, sink, nullptr, nullptr) == Status::kPacketOrder);
+}
