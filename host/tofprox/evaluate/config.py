@@ -70,6 +70,17 @@ FULL: dict[str, Any] = {
         # Three-bounce paths via the specular tube: the paper's data contain them (tape lowers
         # but does not remove them, §V-F).
         "three_bounce": True,
+        # Tube surface: "taped" (the paper's setup) or "bare" brushed aluminium.
+        "finish": "taped",
+        # Global factor on three-bounce paths (sensor-model.md §7: 0.1-1).
+        "nlos_gain": 0.5,
+        # Rays per zone = n_side² (sensor-model default 32).
+        "n_side": 32,
+        # Sensor mount on the forearm (tofprox.sim SensorMount): position along the link,
+        # height of the optical centre above the tube, boresight tilt away from the tube.
+        "mount_x_cm": -7.0,
+        "mount_height_cm": 1.2,
+        "mount_tilt_deg": 4.0,
     },
     "reference": {
         # q4 in [-pi, -pi/12], q5 in [-5pi/6, 5pi/12], q6 in [-pi/2, 5pi/12], step pi/12.
@@ -107,6 +118,9 @@ FULL: dict[str, Any] = {
         "repeats": 5,
     },
     "nlos": {
+        # The paper's tape leaves some specular remnant; the simulated tape has none, so the
+        # NLOS experiment also runs on the bare (specular) arm, with its own reference sweep.
+        "finish": "bare",
         "proximities_cm": [6.0, 8.0],
         "t_values": [1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1],
     },
@@ -128,6 +142,7 @@ FULL: dict[str, Any] = {
 
 #: Overrides that make any configuration small enough for CI (< 3 min on 2 cores).
 QUICK: dict[str, Any] = {
+    "scene": {"n_side": 16},
     "reference": {"start_deg": [-180.0, -150.0, -90.0], "step_deg": [30.0, 30.0, 30.0],
                   "count": [6, 8, 6], "n_frames": 12, "calibration_frames": 20},
     "self_detection": {"n_poses": 200, "subsample": [1, 2]},
@@ -201,6 +216,12 @@ def _validate(cfg: dict[str, Any]) -> None:
     _choice(scene["ambient"], AMBIENT_PRESETS, "scene.ambient")
     if not isinstance(scene["three_bounce"], bool):
         raise ConfigError("'scene.three_bounce' must be true or false")
+    _choice(scene["finish"], ("taped", "bare"), "scene.finish")
+    _num(scene, "nlos_gain", "scene", 0, 10)
+    _num(scene, "n_side", "scene", 2, 128, integer=True)
+    _num(scene, "mount_x_cm", "scene", -39.2, 0)
+    _num(scene, "mount_height_cm", "scene", 0, 20)
+    _num(scene, "mount_tilt_deg", "scene", -45, 45)
     ref = cfg["reference"]
     joints = _num_list(ref, "joints", "reference", None, 0, 5, integer=True)
     n = len(joints)
@@ -252,6 +273,7 @@ def _validate(cfg: dict[str, Any]) -> None:
     _num_list(fov, "proximities_cm", "fov", None, 0, 20)
     _num(fov, "repeats", "fov", 1, 10000, integer=True)
     nl = cfg["nlos"]
+    _choice(nl["finish"], ("taped", "bare"), "nlos.finish")
     _num_list(nl, "proximities_cm", "nlos", None, 0, 20)
     _num_list(nl, "t_values", "nlos", None, 1e-300, 1)
     missing = [p for p in nl["proximities_cm"] if p not in fov["proximities_cm"]]

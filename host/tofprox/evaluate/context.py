@@ -34,11 +34,32 @@ from tofprox.evaluate.scenarios import (
 )
 from tofprox.evaluate.store import OutputStore
 
-__all__ = ["Context", "Captures", "MAIN", "AMBIENT"]
+__all__ = ["Context", "Captures", "Setup"]
 
-#: Power-ups (reference, test) of the main experiments and of the ambient experiment.
-MAIN = (0, 1)
-AMBIENT = (2, 3)
+
+@dataclass(frozen=True)
+class Setup:
+    """One physical setup with its own reference sweep.
+
+    Attributes
+    ----------
+    name:
+        "main", "ambient" or "nlos".
+    lighting:
+        Ambient preset of the reference sweep and of the calibration frames.
+    finish:
+        Robot tube finish ("taped" or "bare").
+    three_bounce:
+        Three-bounce NLOS paths on.
+    power_ups:
+        (reference power-up, test power-up): the sensor is power-cycled between them.
+    """
+
+    name: str
+    lighting: str
+    finish: str
+    three_bounce: bool
+    power_ups: tuple[int, int]
 
 
 @dataclass(frozen=True)
@@ -85,11 +106,23 @@ class Context:
         self._calibrations: dict[tuple, Any] = {}
         self._sweeps: dict[str, np.ndarray] = {}
         self.sim = bridge.SimBackend(cfg)
+        sc = cfg["scene"]
+        self.setups = {
+            "main": Setup("main", sc["ambient"], sc["finish"], sc["three_bounce"], (0, 1)),
+            "ambient": Setup("ambient", cfg["ambient"]["reference_lighting"], sc["finish"],
+                             sc["three_bounce"], (2, 3)),
+            "nlos": Setup("nlos", sc["ambient"], cfg["nlos"]["finish"], True, (4, 5)),
+        }
+
+    def nlos_is_main(self) -> bool:
+        """The NLOS setup equals the main one (then its captures and model are shared)."""
+        a, b = self.setups["nlos"], self.setups["main"]
+        return (a.lighting, a.finish, a.three_bounce) == (b.lighting, b.finish, b.three_bounce)
 
     # -- rendering ----------------------------------------------------------------------------
 
     def _render_chunked(self, name: str, q: np.ndarray, scen: Scenarios | None, *,
-                        lighting: str, power_up: int, three_bounce: bool,
+                        lighting: str, finish: str, power_up: int, three_bounce: bool,
                         n_frames: int) -> dict[str, np.ndarray]:
         """Render rows in chunks, reusing chunks already in the cache; concatenates the chunks."""
         size = self.cfg["run"]["chunk"]
@@ -104,8 +137,9 @@ class Context:
             if part is None:
                 rng = stream_rng(self.cfg.seed, "render", name, i)
                 sub = scen.subset(np.arange(n)[rows]) if scen is not None else None
-                part = self.sim.render(q[rows], sub, lighting=lighting, power_up=power_up,
-                                       three_bounce=three_bounce, n_frames=n_frames, rng=rng)
+                part = self.sim.render(q[rows], sub, lighting=lighting, finish=finish,
+                                       power_up=power_up, three_bounce=three_bounce,
+                                       n_frames=n_frames, rng=rng)
                 self.store.save_chunk(name, i, part)
             parts.append(part)
             bar.update(rows.stop - rows.start)
@@ -115,63 +149,77 @@ class Context:
     def captures(self, name: str) -> Captures:
         """A test data set by name (see :meth:`_scenarios_for`)."""
         if name not in self._captures:
-            scen, lighting, power_up, three_bounce = self._scenarios_for(name)
-            out = self._render_chunked(name, scen.q, scen, lighting=lighting, power_up=power_up,
-                                       three_bounce=three_bounce, n_frames=1)
+            scen, setup, lighting, three_bounce = self._scenarios_for(name)
+            out = self._render_chunked(name, scen.q, scen, lighting=lighting, finish=setup.finish,
+                                       power_up=setup.power_ups[1], three_bounce=three_bounce,
+                                       n_frames=1)
             self._captures[name] = Captures(scen, out["counts"][:, 0, :], out["truth_m"],
                                             out["onchip_m"])
         return self._captures[name]
 
-    def _scenarios_for(self, name: str) -> tuple[Scenarios, str, int, bool]:
+    def _scenarios_for(self, name: str) -> tuple[Scenarios, Setup, str, bool]:
+        """(scenarios, setup, lighting of the test captures, three-bounce on) of a data set."""
         cfg = self.cfg
-        light = cfg["scene"]["ambient"]
-        tb = cfg["scene"]["three_bounce"]
-        test = MAIN[1]
+        main = self.setups["main"]
         if name == "robot_only":
-            return robot_only(cfg, cfg["self_detection"]["n_poses"], "robot_only"), light, test, tb
+            n = cfg["self_detection"]["n_poses"]
+            return robot_only(cfg, n, "robot_only"), main, main.lighting, main.three_bounce
         if name == "tpr":
-            return tpr_captures(cfg), light, test, tb
+            return tpr_captures(cfg), main, main.lighting, main.three_bounce
         if name == "fov":
-            return fov_captures(cfg), light, test, tb
-        if name == "nlos_other_bounce":
+            return fov_captures(cfg), main, main.lighting, main.three_bounce
+        if name.startswith("nlos_"):
+            nl = self.setups["nlos"]
+            if name == "nlos_robot_only":
+                n = cfg["self_detection"]["n_poses"]
+                return robot_only(cfg, n, "robot_only"), nl, nl.lighting, True
             fov = fov_captures(cfg)
             keep = np.isin(np.round(fov.proximity_m * 100, 6), cfg["nlos"]["proximities_cm"])
-            return fov.subset(keep), light, test, not tb
+            if name == "nlos_objects_on":
+                return fov.subset(keep), nl, nl.lighting, True
+            if name == "nlos_objects_off":
+                return fov.subset(keep), nl, nl.lighting, False
         if name.startswith("ambient_"):
-            lighting = name.removeprefix("ambient_")
+            amb = self.setups["ambient"]
             n = cfg["ambient"]["n_poses"]
-            return robot_only(cfg, n, "ambient_poses"), lighting, AMBIENT[1], tb
+            return (robot_only(cfg, n, "ambient_poses"), amb, name.removeprefix("ambient_"),
+                    amb.three_bounce)
         raise KeyError(f"no data set named {name!r}")
 
     # -- reference models and calibration -----------------------------------------------------
 
-    def _sweep(self, which: str) -> np.ndarray:
-        """Reference sweep frames ``(P, F, 128)`` on the full grid (``which``: main/ambient)."""
-        if which not in self._sweeps:
+    def _setup(self, which: str) -> Setup:
+        if which == "nlos" and self.nlos_is_main():
+            return self.setups["main"]
+        return self.setups[which]
+
+    def _sweep(self, setup: Setup) -> np.ndarray:
+        """Reference sweep frames ``(P, F, 128)`` on the full grid."""
+        if setup.name not in self._sweeps:
             cfg = self.cfg
-            q = grid_poses(cfg)
-            lighting = cfg["scene"]["ambient"] if which == "main" else \
-                cfg["ambient"]["reference_lighting"]
-            power_up = MAIN[0] if which == "main" else AMBIENT[0]
-            out = self._render_chunked(f"reference_{which}", q, None, lighting=lighting,
-                                       power_up=power_up, three_bounce=cfg["scene"]["three_bounce"],
+            out = self._render_chunked(f"reference_{setup.name}", grid_poses(cfg), None,
+                                       lighting=setup.lighting, finish=setup.finish,
+                                       power_up=setup.power_ups[0],
+                                       three_bounce=setup.three_bounce,
                                        n_frames=cfg["reference"]["n_frames"])
-            self._sweeps[which] = out["counts"]
-        return self._sweeps[which]
+            self._sweeps[setup.name] = out["counts"]
+        return self._sweeps[setup.name]
 
     def model(self, interpolation: str | None = None, subsample: int = 1,
               preprocess: bool = True, which: str = "main") -> Any:
         """A reference model built from the (sub-sampled) sweep, cached in the output directory."""
         interpolation = interpolation or self.cfg["method"]["interpolation"]
-        key = (which, interpolation, subsample, preprocess)
+        setup = self._setup(which)
+        key = (setup.name, interpolation, subsample, preprocess)
         if key not in self._models:
-            path = self.store.model_path(f"{which}-{interpolation}-s{subsample}-p{int(preprocess)}")
+            path = self.store.model_path(
+                f"{setup.name}-{interpolation}-s{subsample}-p{int(preprocess)}")
             if path.exists():
                 model = bridge.load_model(path)
             else:
                 q = grid_poses(self.cfg)
-                counts = np.asarray(self.cfg["reference"]["count"])
-                frames = self._sweep(which)
+                counts = self.cfg["reference"]["count"]
+                frames = self._sweep(setup)
                 idx = np.arange(len(q)).reshape(counts)
                 idx = idx[tuple(slice(None, None, subsample) for _ in counts)].ravel()
                 grid = self.cfg.grid_rad()
@@ -179,25 +227,29 @@ class Context:
                 grid["count"] = [len(range(0, c, subsample)) for c in grid["count"]]
                 model = bridge.build_model(q[idx], frames[idx], grid, interpolation=interpolation,
                                            preprocess=preprocess,
-                                           boot_counter=(MAIN if which == "main" else AMBIENT)[0])
+                                           boot_counter=setup.power_ups[0])
                 bridge.save_model(model, path)
             self._models[key] = model
         return self._models[key]
 
-    def calibration(self, model: Any, which: str = "main") -> Any:
-        """The calibration for ``model``: frames at J_1 on the test power-up, reference lighting."""
-        key = (id(model), which)
+    def calibration(self, which: str = "main", preprocess: bool = True) -> Any:
+        """The calibration of a setup: frames at J_1 on the test power-up, reference lighting.
+
+        h_calib = M_1 - h_ref uses the raw mean of the first grid pose, which every model of a
+        setup shares (sub-sampling keeps the first pose), so one calibration serves them all.
+        """
+        setup = self._setup(which)
+        key = (setup.name, preprocess)
         if key not in self._calibrations:
             cfg = self.cfg
-            q1 = grid_poses(cfg)[:1]
-            n = cfg["reference"]["calibration_frames"]
-            lighting = cfg["scene"]["ambient"] if which == "main" else \
-                cfg["ambient"]["reference_lighting"]
-            power_up = (MAIN if which == "main" else AMBIENT)[1]
-            out = self._render_chunked(f"calibration_{which}", q1, None, lighting=lighting,
-                                       power_up=power_up, three_bounce=cfg["scene"]["three_bounce"],
-                                       n_frames=n)
-            self._calibrations[key] = bridge.calibrate(model, out["counts"][0], power_up)
+            out = self._render_chunked(f"calibration_{setup.name}", grid_poses(cfg)[:1], None,
+                                       lighting=setup.lighting, finish=setup.finish,
+                                       power_up=setup.power_ups[1],
+                                       three_bounce=setup.three_bounce,
+                                       n_frames=cfg["reference"]["calibration_frames"])
+            model = self.model(preprocess=preprocess, which=which)
+            self._calibrations[key] = bridge.calibrate(model, out["counts"][0],
+                                                       setup.power_ups[1])
         return self._calibrations[key]
 
     # -- detection ----------------------------------------------------------------------------
@@ -221,5 +273,5 @@ class Context:
         m = self.cfg["method"]
         full = {"t": m["t"], "c": m["c"]}
         full.update(params)
-        calib = self.calibration(model, which)
+        calib = self.calibration(which, full.get("preprocess", True))
         return bridge.detect(model, calib, caps.counts, caps.scen.q, full)

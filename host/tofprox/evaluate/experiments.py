@@ -156,26 +156,34 @@ def fov(ctx: Context) -> Result:
 
 
 def nlos(ctx: Context) -> Result:
-    """§V-G: FPR with an object outside the FoV (three-bounce on, and off) vs the robot alone."""
+    """§V-G: FPR with an object outside the FoV vs the robot alone, over t.
+
+    The NLOS objects are the FoV captures at ``nlos.proximities_cm``. They are rendered on the
+    NLOS setup (``nlos.finish``, three-bounce on) and again with three-bounce off, which isolates
+    the three-bounce paths; the main setup's own FoV captures at those proximities are rated too.
+    """
     cfg = ctx.cfg
     nl = cfg["nlos"]
-    model = ctx.model()
-    fovc = ctx.captures("fov")
-    keep = np.isin(np.round(fovc.scen.proximity_m * 100, 6), nl["proximities_cm"])
-    nlos_on = Captures(fovc.scen.subset(keep), fovc.counts[keep], fovc.truth_m[keep],
-                       fovc.onchip_m[keep])
-    nlos_off = ctx.captures("nlos_other_bounce")
-    alone = ctx.captures("robot_only")
-    tb = cfg["scene"]["three_bounce"]
-    sets = {"nlos_object_three_bounce_" + ("on" if tb else "off"): nlos_on,
-            "nlos_object_three_bounce_" + ("off" if tb else "on"): nlos_off,
+    model = ctx.model(which="nlos")
+    alone = ctx.captures("robot_only" if ctx.nlos_is_main() else "nlos_robot_only")
+    sets = {"nlos_object_three_bounce_on": ctx.captures("nlos_objects_on"),
+            "nlos_object_three_bounce_off": ctx.captures("nlos_objects_off"),
             "robot_alone": alone}
     curves: dict[str, list] = {name: [] for name in sets}
     for t in nl["t_values"]:
         for name, caps in sets.items():
-            curves[name].append(rate(ctx.detect(caps, model, t=t)["detected"]))
-    at_default = {name: rate(ctx.detect(caps, model)["detected"]) for name, caps in sets.items()}
+            curves[name].append(rate(ctx.detect(caps, model, which="nlos", t=t)["detected"]))
+    at_default = {name: rate(ctx.detect(caps, model, which="nlos")["detected"])
+                  for name, caps in sets.items()}
+    fovc = ctx.captures("fov")
+    keep = np.isin(np.round(fovc.scen.proximity_m * 100, 6), nl["proximities_cm"])
+    main_fov = Captures(fovc.scen.subset(keep), fovc.counts[keep], fovc.truth_m[keep],
+                        fovc.onchip_m[keep])
+    main = {"objects_outside_fov": rate(ctx.detect(main_fov, ctx.model())["detected"]),
+            "robot_alone": rate(ctx.detect(ctx.captures("robot_only"), ctx.model())["detected"])}
     numbers = {"t_values": nl["t_values"], "curves": curves, "at_default_t": at_default,
+               "finish": ctx.setups["nlos"].finish, "main_setup": main,
+               "main_finish": ctx.setups["main"].finish,
                "checks": {"nlos_fpr_above_robot_alone": bool(
                    at_default["nlos_object_three_bounce_on"]["rate"]
                    > at_default["robot_alone"]["rate"])}}

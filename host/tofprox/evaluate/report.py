@@ -83,8 +83,13 @@ def _fov(n: dict) -> list[str]:
 
 
 def _nlos(n: dict) -> list[str]:
-    lines = ["| condition | FPR at the default t |", "|---|---|"]
+    lines = [f"Arm finish **{n['finish']}**, objects at the FoV captures' proximities outside "
+             "the field of view.", "", "| condition | FPR at the default t |", "|---|---|"]
     lines += [f"| {k.replace('_', ' ')} | {fmt_rate(v)} |" for k, v in n["at_default_t"].items()]
+    m = n["main_setup"]
+    lines += [f"| main setup ({n['main_finish']}): objects outside FoV | "
+              f"{fmt_rate(m['objects_outside_fov'])} |",
+              f"| main setup ({n['main_finish']}): robot alone | {fmt_rate(m['robot_alone'])} |"]
     return lines + [""] + _claims("nlos") + _checks(n["checks"])
 
 
