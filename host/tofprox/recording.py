@@ -24,6 +24,7 @@ import datetime as _dt
 import gzip
 import io
 import json
+import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Iterator
@@ -64,6 +65,7 @@ class RecordingWriter:
         if self.path.exists():
             raise ConfigError(f"{self.path} already exists", "choose another --record file")
         self._f = _open(self.path, "w")
+        self._lock = threading.Lock()  # frames and joint samples come from different threads
         header = {"format": FORMAT, "version": VERSION,
                   "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
                   "device": dataclasses.asdict(device), "config": dataclasses.asdict(config),
@@ -71,8 +73,10 @@ class RecordingWriter:
         self._line(header)
 
     def _line(self, obj: dict) -> None:
-        self._f.write(json.dumps(obj, separators=(",", ":")) + "\n")
-        self._f.flush()
+        text = json.dumps(obj, separators=(",", ":")) + "\n"
+        with self._lock:
+            self._f.write(text)
+            self._f.flush()
 
     def frame(self, f: Frame) -> None:
         """Append one frame."""

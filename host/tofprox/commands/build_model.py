@@ -1,0 +1,45 @@
+# SPDX-License-Identifier: MIT
+"""``tofprox build-model``: capture store → reference model (J, M, V + metadata)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from tofprox.commands._common import Settings, add_config_arg, eprint, load_config
+
+__all__ = ["register"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "build-model", help="build the reference model (J, M, V) from a sweep's capture store",
+        description="Read a capture store written by 'tofprox sweep' and write the reference "
+                    "model: per pose the mean M and variance V of the preprocessed histograms, "
+                    "the sampled joints J, the raw mean of the first pose (for calibration) and "
+                    "the sweep's metadata (sensor id, versions, grid).")
+    p.add_argument("store", nargs="?", type=Path, help="capture store (.sqlite) [model.store]")
+    p.add_argument("-o", "--out", type=Path, help="output model file (.npz) [model.out]")
+    add_config_arg(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from tofprox.method import ReferenceModel
+    from tofprox.store import CaptureStore
+
+    s = Settings(args, load_config(args.config))
+    store_path = Path(s.get("model.store", flag="store", required=True))
+    out = Path(s.get("model.out", flag="out", required=True))
+    with CaptureStore(store_path, readonly=True) as store:
+        n = len(store)
+        grid_n = 1
+        for c in store.meta["grid"]["count"]:
+            grid_n *= int(c)
+        if n < grid_n:
+            eprint(f"warning: {store_path} holds {n} of {grid_n} poses (sweep incomplete; "
+                   "'tofprox sweep --resume' completes it)")
+        model = ReferenceModel.from_store(store)
+    model.save(out)
+    eprint(f"model: {n} poses from {store_path} → {out}")
+    return 0
