@@ -28,6 +28,7 @@ Status Tmf8820::writeRegs(uint8_t reg, const uint8_t* data, uint8_t len) {
     if (n > max_data) n = max_data;
     if (n > sizeof(piece) - 1) n = sizeof(piece) - 1;
     piece[0] = static_cast<uint8_t>(reg + done);
+    diag_.reg = piece[0];
     for (uint8_t i = 0; i < n; ++i) piece[1 + i] = data[done + i];
     const Status s = fromI2c(static_cast<uint8_t>(bus_.write(addr_, piece, static_cast<uint8_t>(n + 1))));
     if (s != Status::kOk) return count(s);
@@ -46,6 +47,7 @@ Status Tmf8820::readRegs(uint8_t reg, uint8_t* data, uint8_t len) {
     uint8_t n = static_cast<uint8_t>(len - done);
     if (n > max_read) n = max_read;
     const uint8_t r = static_cast<uint8_t>(reg + done);
+    diag_.reg = r;
     const Status s = fromI2c(static_cast<uint8_t>(bus_.writeThenRead(addr_, &r, 1, data + done, n)));
     if (s != Status::kOk) return count(s);
     done = static_cast<uint8_t>(done + n);
@@ -69,6 +71,7 @@ Status Tmf8820::powerUp() {
     s = readReg(reg::kEnable, en);
     if (s == Status::kOk) s = readReg(reg::kEnable, en);
     if (s != Status::kOk) return s;
+    diag_.enable = en;
     if (en & enable::kCpuReady) return Status::kOk;
     if (expired(t0, timeouts_.cpu_ready_us)) return Status::kCpuReadyTimeout;
     clock_.delayMicros(timeouts_.poll_interval_us);
@@ -80,6 +83,7 @@ Status Tmf8820::readAppInfo(AppInfo& info) {
   const Status s = readRegs(reg::kAppId, b, 4);
   if (s != Status::kOk) return s;
   info.app_id = b[0];
+  diag_.app_id = b[0];
   info.minor = b[1];
   info.patch = b[2];
   info.build = b[3];
@@ -116,6 +120,7 @@ Status Tmf8820::begin(const ImageSource& image, bool* warm) {
 
 Status Tmf8820::appCommand(uint8_t command, uint32_t timeout_us, bool accepted_is_done,
                            uint8_t* final_status) {
+  diag_.command = command;
   Status s = writeReg(reg::kCmdStat, command);
   if (s != Status::kOk) return s;
   const uint32_t t0 = clock_.micros();
@@ -123,6 +128,7 @@ Status Tmf8820::appCommand(uint8_t command, uint32_t timeout_us, bool accepted_i
     uint8_t st = 0;
     s = readReg(reg::kCmdStat, st);
     if (s != Status::kOk) return s;
+    diag_.command_status = st;
     if (final_status) *final_status = st;
     if (st == stat::kOk) return Status::kOk;
     if (st == stat::kAccepted && accepted_is_done) return Status::kOk;
@@ -147,6 +153,7 @@ Status Tmf8820::loadPage(uint8_t command, uint8_t cid) {
   s = readRegs(reg::kWindow, h, 4);
   if (s != Status::kOk) return s;
   // Expected header `CID xx BC 00` (AN §4.1); TID (h[1]) is free.
+  diag_.rid = h[0];
   if (h[0] != cid || h[2] != page::kPayloadSize || h[3] != 0x00) return Status::kConfigPageInvalid;
   return Status::kOk;
 }
@@ -267,11 +274,8 @@ Status Tmf8820::recover(const ImageSource& image, bool short_range, const Measur
   if (s == Status::kCommandTimeout || s == Status::kCommandError) {
     // The app did not take STOP: reset its CPU into the bootloader and download again.
     // AN §2.4.1: ENABLE cpu_reset with powerup_select 0 restarts the bootloader (inferred).
-    s = writeReg(reg::kEnable, static_cast<uint8_t>(enable::kCpuReset | enable::kPon));
-    if (s == Status::kOk) {
-      clock_.delayMicros(2000);
-      s = begin(image, nullptr);
-    }
+    s = resetToBootloader();
+    if (s == Status::kOk) s = begin(image, nullptr);
   }
   if (s == Status::kOk && short_range) s = setShortRange(true);
   if (s == Status::kOk && cal) s = loadCalibration(cal);
@@ -280,9 +284,24 @@ Status Tmf8820::recover(const ImageSource& image, bool short_range, const Measur
   return s;
 }
 
+Status Tmf8820::resetToBootloader() {
+  measuring_ = false;
+  have_tid_ = false;
+  const Status s = writeReg(reg::kEnable, static_cast<uint8_t>(enable::kCpuReset | enable::kPon));
+  if (s != Status::kOk) return s;
+  clock_.delayMicros(2000);
+  return powerUp();
+}
+
 uint32_t Tmf8820::rangingTimeUs(uint16_t kilo_iterations) {
   // DS Fig.28 (3x3): 50 k -> 6.1 ms, 4000 k -> 230 ms; linear in between (≈56.7 µs per k).
   return 3270u + static_cast<uint32_t>(kilo_iterations) * 57u;
 }
 
+}  // namespace tmf8820
+
+namespace tmf8820 {
+// Out-of-class definitions: required in C++14 when the constants are odr-used.
+constexpr uint8_t Tmf8820::kChunkRetries;
+constexpr uint8_t Tmf8820::kBlStatusChecksum;
 }  // namespace tmf8820

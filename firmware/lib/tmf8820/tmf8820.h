@@ -55,7 +55,8 @@ struct ResultSummary {
 /// When the sensor captured a measurement, on the MCU clock (µs).
 struct CaptureTiming {
   uint32_t start_us = 0;  ///< sensor released to measure: MEASURE accepted, or previous result read
-  uint32_t end_us = 0;    ///< first histogram packet of this measurement seen in INT_STATUS
+  uint32_t end_us = 0;    ///< ranging done: first histogram packet of this measurement seen in INT_STATUS
+  uint32_t read_us = 0;   ///< last histogram packet read
 };
 
 /// Separate failure counters (house-style §6); never reset except by clearCounters().
@@ -73,6 +74,20 @@ struct Counters {
   uint16_t tid_gaps = 0;
   uint16_t downloads = 0;            ///< successful image downloads
   uint16_t recoveries = 0;           ///< recover() calls that brought the sensor back
+};
+
+/// What the last failure was about (detail words of ERROR frames).
+struct Diagnostics {
+  uint8_t reg = 0;           ///< register of the last I2C transaction
+  uint8_t command = 0;       ///< last app command written
+  uint8_t command_status = 0;///< last CMD_STAT read
+  uint8_t enable = 0;        ///< last ENABLE value read
+  uint8_t app_id = 0;        ///< last APPID read
+  uint8_t rid = 0;           ///< RID of the last record read
+  uint8_t expected_packet = 0;
+  uint8_t packet = 0;        ///< sub-packet number read
+  uint8_t int_mask = 0;      ///< interrupt waited for when a timeout hit
+  uint16_t chunk_offset = 0; ///< image offset of the last W_RAM chunk
 };
 
 /// Timeouts in µs (defaults from tmf8820.md §3, §5.2, §6.1; the longest used by any driver).
@@ -96,6 +111,7 @@ class Tmf8820 {
 
   Timeouts& timeouts() { return timeouts_; }
   const Counters& counters() const { return counters_; }
+  const Diagnostics& diagnostics() const { return diag_; }
   void clearCounters() { counters_ = Counters(); }
   /// Chunk retries for a refused W_RAM (and ADDR_RAM) frame before giving up.
   static constexpr uint8_t kChunkRetries = 3;
@@ -128,6 +144,10 @@ class Tmf8820 {
   Status start();
   /// STOP (0xFF), wait for OK, clear interrupts.
   Status stop();
+  /// Restart the sensor CPU into the bootloader (ENABLE cpu_reset, powerup_select 0), so that the
+  /// next begin() downloads the image again. The closest thing to a power cycle when EN is not
+  /// wired (Qwiic).
+  Status resetToBootloader();
   bool measuring() const { return measuring_; }
   /// Status byte of the last refused bootloader command (0 if none).
   uint8_t lastBootloaderStatus() const { return last_bl_status_; }
@@ -175,6 +195,7 @@ class Tmf8820 {
   uint8_t addr_;
   Timeouts timeouts_;
   Counters counters_;
+  Diagnostics diag_;
   bool measuring_ = false;
   uint16_t period_ms_ = 33;
   uint16_t kilo_iterations_ = 537;

@@ -127,6 +127,7 @@ Status Tmf8820::downloadImage(const ImageSource& image) {
     const uint8_t len = static_cast<uint8_t>((size - offset) < bl::kMaxPayload ? (size - offset)
                                                                                : bl::kMaxPayload);
     const uint16_t addr = static_cast<uint16_t>(image.loadAddress() + offset);
+    diag_.chunk_offset = static_cast<uint16_t>(offset);
     const uint8_t addr_le[2] = {static_cast<uint8_t>(addr), static_cast<uint8_t>(addr >> 8)};
     for (uint8_t attempt = 0;; ++attempt) {
       // ADDR_RAM before the first chunk and before every retry: whether a refused W_RAM moved

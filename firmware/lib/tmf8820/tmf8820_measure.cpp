@@ -17,6 +17,7 @@ Status Tmf8820::waitInterrupt(uint8_t mask, uint32_t timeout_us, uint8_t& got) {
     // A result while histogram packets are still due means packets were lost.
     if ((mask == intr::kHistogram) && (st & intr::kResult)) return Status::kPacketOrder;
     if (expired(t0, timeout_us)) {
+      diag_.int_mask = mask;
       ++counters_.interrupt_timeouts;
       return Status::kInterruptTimeout;
     }
@@ -34,6 +35,9 @@ Status Tmf8820::readPacket(uint8_t expected_packet, bool first) {
   const uint16_t remaining = static_cast<uint16_t>(scratch_[2] | (scratch_[3] << 8));
   const uint8_t sub = scratch_[4];
   const uint8_t sub_size = scratch_[5];
+  diag_.rid = rid;
+  diag_.packet = sub;
+  diag_.expected_packet = expected_packet;
   if (rid != hist::kRidRaw || sub != expected_packet || sub_size != hist::kSubPayload) {
     ++counters_.packet_header_errors;
     return sub != expected_packet && rid == hist::kRidRaw ? Status::kPacketOrder : Status::kPacketInvalid;
@@ -58,6 +62,7 @@ Status Tmf8820::readPacket(uint8_t expected_packet, bool first) {
 Status Tmf8820::readResult(ResultSummary* result) {
   Status s = readRegs(reg::kWindow, scratch_, result::kFrameBytes);
   if (s != Status::kOk) return s;
+  diag_.rid = scratch_[0];
   if (scratch_[0] != result::kRid) {
     ++counters_.packet_header_errors;
     return Status::kResultInvalid;
@@ -93,6 +98,7 @@ Status Tmf8820::readMeasurement(HistogramAssembler& assembler, HistogramSink& si
     if (p == 0 && timing) timing->end_us = clock_.micros();
     s = readPacket(p, p == 0);
     if (s != Status::kOk) return s;
+    if (p == hist::kPackets - 1 && timing) timing->read_us = clock_.micros();
     assembler.addPacket(p, scratch_ + hist::kHeaderBytes, sink);
   }
   uint8_t got = 0;

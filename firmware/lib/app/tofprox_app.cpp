@@ -1,0 +1,384 @@
+// SPDX-License-Identifier: MIT
+#include "tofprox_app.h"
+
+#include <string.h>
+
+#include "error_map.h"
+#include "persist.h"
+
+namespace tofapp {
+
+using tmf8820::Status;
+using tofproto::ErrorCode;
+
+// Streams one HISTOGRAM frame per finished channel straight into the frame encoder.
+class App::HistogramStreamer : public tmf8820::HistogramSink {
+ public:
+  HistogramStreamer(App& app, const tmf8820::CaptureTiming& timing) : app_(app), timing_(timing) {}
+  void onChannel(uint8_t channel, uint8_t first_bin, const tmf8820::ChannelCounts& counts) override {
+    tofproto::HistogramHead h;
+    h.sensor = 0;
+    h.channel = channel;
+    h.frame_seq = app_.frame_seq_;
+    h.t_start_us = timing_.start_us;
+    // Capture end = ranging done (first packet published). The spec text says "last packet
+    // read", which is not known yet when early channels are streamed (see README/report).
+    h.t_end_us = timing_.end_us;
+    h.first_bin = first_bin;
+    h.bin_count = counts.size();
+    if (!tofproto::beginHistogram(app_.enc_, app_.nextSeq(), h)) return;
+    for (uint8_t i = 0; i < counts.size(); ++i) tofproto::putU24(app_.enc_, counts[i]);
+    app_.enc_.end();
+    ++app_.counters_.frames_sent;
+  }
+
+ private:
+  App& app_;
+  const tmf8820::CaptureTiming& timing_;
+};
+
+App::App(tmf8820::I2cBus& bus, tmf8820::Clock& clock, Storage& storage, tofproto::ByteSink& out,
+         const tmf8820::ImageSource& image, BusSpeed* speed)
+    : drv_(bus, clock), clock_(clock), storage_(storage), enc_(out), image_(image), speed_(speed),
+      cfg_(tofproto::makeConfigure()), assembler_(plane_buffer_, sizeof(plane_buffer_)) {}
+
+void App::begin() {
+  boot_counter_ = bumpBootCounter(storage_);
+  image_crc_ = image_.size() ? tmf8820::imageCrc32(image_) : 0;
+  const uint8_t n_bins = static_cast<uint8_t>(cfg_.last_bin - cfg_.first_bin + 1);
+  assembler_.setTrim(cfg_.first_bin, n_bins, cfg_.channel_mask);  // spec default always fits
+  if (speed_) speed_->setI2cKhz(cfg_.i2c_khz);
+  const Status s = bootSensor(false);
+  sendHello();
+  if (s != Status::kOk) fail(s);
+}
+
+tmf8820::MeasureConfig App::measureConfig() const {
+  tmf8820::MeasureConfig m;
+  m.period_ms = cfg_.period_ms;
+  m.kilo_iterations = cfg_.kilo_iterations;
+  m.spad_map_id = cfg_.spad_map;
+  m.hist_dump = true;
+  return m;
+}
+
+// Power-up, download if needed, range, calibration (stored, or a one-time factory calibration
+// that is then stored), configuration. A warm sensor keeps its calibration.
+Status App::bootSensor(bool force_download, bool reload_calibration) {
+  sensor_ready_ = false;
+  Status s = Status::kOk;
+  if (force_download) s = drv_.resetToBootloader();
+  tmf8820::AppInfo info;
+  if (s == Status::kOk) s = drv_.powerUp();
+  if (s == Status::kOk) s = drv_.readAppInfo(info);
+  if (s == Status::kOk && info.isBootloader()) bl_minor_ = info.minor;
+  bool warm = false;
+  if (s == Status::kOk) s = drv_.begin(image_, &warm);
+  if (s == Status::kOk) s = drv_.readAppInfo(info);
+  if (s == Status::kOk) {
+    app_version_[0] = info.app_id;
+    app_version_[1] = info.minor;
+    app_version_[2] = info.patch;
+    app_version_[3] = info.build;
+    s = drv_.readSerial(serial_);
+  }
+  if (s == Status::kOk) s = applyConfig();
+  if (s == Status::kOk && (!warm || reload_calibration)) {
+    const uint8_t range = static_cast<uint8_t>(cfg_.range_mode);
+    uint8_t cal[tmf8820::kCalibrationBytes];
+    if (loadStoredCalibration(storage_, serial_, cfg_.spad_map, range, cal)) {
+      s = drv_.loadCalibration(cal);
+    } else {
+      sendLog(tofproto::LogLevel::WARNING,
+              "no stored calibration: running factory calibration once (needs no target within 40 cm)");
+      s = drv_.factoryCalibrate(measureConfig(), cal);
+      if (s == Status::kOk) storeCalibration(storage_, serial_, cfg_.spad_map, range, cal);
+      if (s == Status::kOk) s = drv_.configure(measureConfig());  // back to the measure settings
+    }
+  }
+  sensor_ready_ = s == Status::kOk;
+  return s;
+}
+
+Status App::applyConfig() {
+  Status s = drv_.setShortRange(cfg_.range_mode == tofproto::RangeMode::SHORT_RANGE);
+  if (s == Status::kOk) s = drv_.configure(measureConfig());
+  return s;
+}
+
+void App::feed(const uint8_t* data, uint16_t len) {
+  for (uint16_t i = 0; i < len; ++i) {
+    const tofproto::FeedStatus st = dec_.feed(data[i]);
+    if (st == tofproto::FeedStatus::kFrame) handleFrame();
+    // Dropped frames are counted by the decoder and reported in STATUS (rx_* counters).
+  }
+}
+
+void App::handleFrame() {
+  const uint8_t id = dec_.msgId();
+  const uint8_t seq = dec_.seq();
+  switch (id) {
+    case tofproto::kMsgPing:
+      sendAck(id, seq);
+      return;
+    case tofproto::kMsgGetInfo:
+      sendHello();
+      sendAck(id, seq);
+      return;
+    case tofproto::kMsgGetStatus:
+      sendStatus();
+      sendAck(id, seq);
+      return;
+    case tofproto::kMsgStart: {
+      tofproto::StartMsg m;
+      tofproto::decodeStart(dec_.payload(), dec_.payloadLen(), &m);
+      if (!sensor_ready_) {
+        sendNack(id, seq, ErrorCode::NOT_CONFIGURED, 0);
+        return;
+      }
+      if (!drv_.measuring()) {
+        const Status s = drv_.start();
+        if (s != Status::kOk) {
+          const ErrorReport r = toErrorReport(s, drv_.diagnostics());
+          sendNack(id, seq, r.code, r.detail);
+          fail(s);
+          return;
+        }
+      }
+      measuring_ = true;
+      frame_seq_ = 0;
+      frames_left_ = m.frame_count;
+      sendAck(id, seq);
+      return;
+    }
+    case tofproto::kMsgStop: {
+      measuring_ = false;
+      if (drv_.measuring()) {
+        const Status s = drv_.stop();
+        if (s != Status::kOk) {
+          const ErrorReport r = toErrorReport(s, drv_.diagnostics());
+          sendNack(id, seq, r.code, r.detail);
+          fail(s);
+          return;
+        }
+      }
+      sendAck(id, seq);
+      return;
+    }
+    case tofproto::kMsgConfigure: {
+      tofproto::ConfigureMsg m;
+      tofproto::decodeConfigure(dec_.payload(), dec_.payloadLen(), &m);
+      uint8_t bad = tofproto::checkConfigureLimits(m);
+      if (bad == 0 && m.last_bin < m.first_bin) bad = 6;
+      if (bad == 0 && m.channel_mask == 0) bad = 7;
+      if (bad) {
+        sendNack(id, seq, ErrorCode::BAD_CONFIG_VALUE, bad);
+        return;
+      }
+      const uint8_t n_bins = static_cast<uint8_t>(m.last_bin - m.first_bin + 1);
+      const Status trim = assembler_.setTrim(m.first_bin, n_bins, m.channel_mask);
+      if (trim != Status::kOk) {
+        sendLog(tofproto::LogLevel::WARNING,
+                "CONFIGURE refused: bins x channels x 2 bytes exceed the firmware's plane buffer "
+                "(TOFPROX_PLANE_BUFFER_BYTES); send fewer bins or channels");
+        sendNack(id, seq, ErrorCode::BAD_CONFIG_VALUE, 7);
+        return;
+      }
+      const bool sensor_changes = m.period_ms != cfg_.period_ms || m.kilo_iterations != cfg_.kilo_iterations ||
+                                  m.spad_map != cfg_.spad_map || m.range_mode != cfg_.range_mode;
+      const bool was_measuring = drv_.measuring();
+      const bool spad_or_range = m.spad_map != cfg_.spad_map || m.range_mode != cfg_.range_mode;
+      cfg_ = m;
+      if (speed_) speed_->setI2cKhz(cfg_.i2c_khz);
+      Status s = Status::kOk;
+      if (sensor_ready_ && sensor_changes) {
+        if (was_measuring) s = drv_.stop();
+        if (s == Status::kOk && spad_or_range) {
+          s = bootSensor(false, true);  // new map / range: calibration must be reloaded (DS §7.3)
+        } else if (s == Status::kOk) {
+          s = drv_.configure(measureConfig());
+        }
+        if (s == Status::kOk && was_measuring) s = drv_.start();
+      }
+      if (s != Status::kOk) {
+        const ErrorReport r = toErrorReport(s, drv_.diagnostics());
+        sendNack(id, seq, r.code, r.detail);
+        fail(s);
+        return;
+      }
+      sendAck(id, seq);
+      return;
+    }
+    case tofproto::kMsgResetSensor: {
+      const bool resume = measuring_;
+      const Status s = bootSensor(true);
+      if (s != Status::kOk) {
+        const ErrorReport r = toErrorReport(s, drv_.diagnostics());
+        sendNack(id, seq, r.code, r.detail);
+        fail(s);
+        return;
+      }
+      if (resume) {
+        const Status st = drv_.start();
+        if (st != Status::kOk) {
+          fail(st);
+          return;
+        }
+      }
+      sendAck(id, seq);
+      return;
+    }
+    default:
+      sendNack(id, seq, ErrorCode::BAD_COMMAND, id);
+      return;
+  }
+}
+
+void App::poll() {
+  if (recovering_) {
+    const uint32_t now = clock_.micros();
+    if (now - last_attempt_us_ < kRecoveryIntervalUs) return;
+    last_attempt_us_ = now;
+    Status s = bootSensor(false);
+    if (s == Status::kOk && measuring_) s = drv_.start();
+    if (s != Status::kOk) {
+      sendError(s);  // still failing: say so once per attempt
+      return;
+    }
+    recovering_ = false;
+    sendLog(tofproto::LogLevel::INFO, "sensor recovered");
+    return;
+  }
+  if (measuring_ && sensor_ready_ && drv_.measuring()) measureOnce();
+}
+
+void App::measureOnce() {
+  tmf8820::CaptureTiming timing;
+  tmf8820::ResultSummary result;
+  HistogramStreamer streamer(*this, timing);
+  const Status s = drv_.readMeasurement(assembler_, streamer, &result, &timing);
+  if (s != Status::kOk) {
+    ++counters_.dropped_packets;
+    fail(s);
+    return;
+  }
+  tofproto::ResultMsg r;
+  memset(&r, 0, sizeof(r));
+  r.result_number = result.result_number;
+  r.temperature_c = result.temperature_c;
+  r.valid_results = result.valid_results;
+  r.frame_seq = frame_seq_;
+  r.t_us = clock_.micros();
+  r.sys_tick = result.sys_tick;
+  for (uint8_t obj = 0; obj < 2; ++obj) {
+    for (uint8_t z = 0; z < 9; ++z) {
+      r.distance_mm[obj * 9 + z] = result.distance_mm[obj][z];
+      r.confidence[obj * 9 + z] = result.confidence[obj][z];
+    }
+  }
+  tofproto::encodeResult(enc_, nextSeq(), r);
+  ++counters_.frames_sent;
+  ++counters_.measurements;
+  ++frame_seq_;
+  if (frames_left_ > 0 && --frames_left_ == 0) {
+    measuring_ = false;
+    const Status st = drv_.stop();
+    if (st != Status::kOk) fail(st);
+  }
+}
+
+// An error: tell the host, then re-initialise the sensor without a board reset. Measuring
+// resumes by itself once the sensor is back (measuring_ stays as the host set it).
+void App::fail(Status status) {
+  sendError(status);
+  ++counters_.sensor_errors;
+  sensor_ready_ = false;
+  recovering_ = true;
+  last_attempt_us_ = clock_.micros() - kRecoveryIntervalUs;  // first attempt at the next poll()
+}
+
+void App::sendError(Status status) {
+  const ErrorReport r = toErrorReport(status, drv_.diagnostics());
+  tofproto::ErrorMsg m;
+  m.code = r.code;
+  m.sensor = 0;
+  m.detail = r.detail;
+  tofproto::encodeError(enc_, nextSeq(), m);
+  ++counters_.frames_sent;
+}
+
+void App::sendAck(uint8_t id, uint8_t seq) {
+  tofproto::AckMsg m;
+  m.command_id = id;
+  m.command_seq = seq;
+  tofproto::encodeAck(enc_, nextSeq(), m);
+  ++counters_.frames_sent;
+}
+
+void App::sendNack(uint8_t id, uint8_t seq, ErrorCode code, uint32_t detail) {
+  tofproto::NackMsg m;
+  m.command_id = id;
+  m.command_seq = seq;
+  m.reason = code;
+  m.detail = detail;
+  tofproto::encodeNack(enc_, nextSeq(), m);
+  ++counters_.frames_sent;
+}
+
+void App::sendLog(tofproto::LogLevel level, const char* text) {
+  tofproto::LogHead h;
+  h.level = level;
+  const size_t n = strlen(text);
+  h.text_len = static_cast<uint8_t>(n > 96 ? 96 : n);
+  if (!tofproto::beginLog(enc_, nextSeq(), h)) return;
+  for (uint8_t i = 0; i < h.text_len; ++i) enc_.put(static_cast<uint8_t>(text[i]));
+  enc_.end();
+  ++counters_.frames_sent;
+}
+
+void App::sendHello() {
+  tofproto::HelloMsg m;
+  memset(&m, 0, sizeof(m));
+  strncpy(m.firmware_version, TOFPROX_FIRMWARE_VERSION, sizeof(m.firmware_version));
+  strncpy(m.board, TOFPROX_BOARD_NAME, sizeof(m.board));
+  m.protocol_major = tofproto::kProtocolVersionMajor;
+  m.protocol_minor = tofproto::kProtocolVersionMinor;
+  m.schema_hash = tofproto::kSchemaHash;
+  m.max_frame_len = static_cast<uint16_t>(tofproto::kMaxFrameLen);
+  m.sensor_count = 1;
+  m.sensor_bootloader_version = bl_minor_;
+  memcpy(m.sensor_app_version, app_version_, 4);
+  m.sensor_serial = serial_;
+  m.boot_counter = boot_counter_;
+  m.image_size = image_.size();
+  m.image_crc = image_crc_;
+  tofproto::encodeHello(enc_, nextSeq(), m);
+  ++counters_.frames_sent;
+}
+
+void App::sendStatus() {
+  const tmf8820::Counters& c = drv_.counters();
+  const tofproto::DecoderCounters& d = dec_.counters();
+  tofproto::StatusMsg m;
+  memset(&m, 0, sizeof(m));
+  m.uptime_ms = clock_.micros() / 1000u;
+  m.frames_sent = counters_.frames_sent;
+  m.measurements = counters_.measurements;
+  m.i2c_nack = c.i2c_nack;
+  m.i2c_timeout = static_cast<uint16_t>(c.i2c_timeout + c.i2c_bus_error);
+  m.sensor_error_status = static_cast<uint16_t>(c.command_errors + c.bootloader_errors);
+  m.bootloader_checksum = c.bootloader_checksum;
+  m.histogram_tid_gap = static_cast<uint16_t>(c.tid_gaps + c.packet_header_errors);
+  m.dropped_packets = counters_.dropped_packets;
+  m.rx_bad_cobs = d.bad_cobs;
+  m.rx_too_short = d.too_short;
+  m.rx_bad_crc = d.bad_crc;
+  m.rx_unknown_id = d.unknown_id;
+  m.rx_wrong_length = d.wrong_length;
+  m.rx_bad_value = d.bad_value;
+  m.rx_oversize = d.oversize;
+  tofproto::encodeStatus(enc_, nextSeq(), m);
+  ++counters_.frames_sent;
+}
+
+}  // namespace tofapp

@@ -1,0 +1,107 @@
+// SPDX-License-Identifier: MIT
+#pragma once
+// The portable firmware application: protocol commands from the host, the sensor's boot and
+// measurement loop, trimming, framing, boot counter, ERROR frames and recovery. main.cpp feeds
+// it bytes from the serial port and calls poll() in loop().
+//
+// Per measurement the host gets one HISTOGRAM per kept channel (streamed while the I2C readout
+// runs, so no frame buffer), then one RESULT. After a sensor failure it gets an ERROR, and the
+// app re-initialises the sensor (retrying every kRecoveryIntervalUs) and resumes measuring.
+
+#include <stdint.h>
+
+#include "app_ports.h"
+#include "frame.h"
+#include "tmf8820.h"
+#include "tofproto_generated.h"
+
+#ifndef TOFPROX_PLANE_BUFFER_BYTES
+#if defined(__AVR__)
+// ATmega32U4 (2560 B RAM): 6 channels x 80 bins. Larger CONFIGUREs are NACKed with a reason.
+#define TOFPROX_PLANE_BUFFER_BYTES 960
+#else
+#define TOFPROX_PLANE_BUFFER_BYTES 1600  // all 10 channels x 80 bins
+#endif
+#endif
+
+#ifndef TOFPROX_FIRMWARE_VERSION
+#define TOFPROX_FIRMWARE_VERSION "0.1.0"
+#endif
+#ifndef TOFPROX_BOARD_NAME
+#define TOFPROX_BOARD_NAME "promicro-3v3"
+#endif
+
+namespace tofapp {
+
+constexpr uint16_t kPlaneBufferBytes = TOFPROX_PLANE_BUFFER_BYTES;
+constexpr uint32_t kRecoveryIntervalUs = 1000000;
+
+/// App counters not kept by the driver or the frame decoder.
+struct AppCounters {
+  uint32_t frames_sent = 0;
+  uint32_t measurements = 0;
+  uint16_t sensor_errors = 0;    ///< ERROR frames sent for sensor failures
+  uint16_t dropped_packets = 0;  ///< measurements lost to an error
+};
+
+class App {
+ public:
+  App(tmf8820::I2cBus& bus, tmf8820::Clock& clock, Storage& storage, tofproto::ByteSink& out,
+      const tmf8820::ImageSource& image, BusSpeed* speed = nullptr);
+
+  /// Boot counter +1, boot the sensor, send HELLO.
+  void begin();
+  /// Bytes received from the host.
+  void feed(const uint8_t* data, uint16_t len);
+  /// One step of work: a measurement if measuring, a recovery attempt if the sensor failed.
+  void poll();
+
+  bool measuring() const { return measuring_; }
+  bool sensorReady() const { return sensor_ready_; }
+  uint32_t bootCounter() const { return boot_counter_; }
+  const AppCounters& counters() const { return counters_; }
+  const tofproto::ConfigureMsg& config() const { return cfg_; }
+  tmf8820::Tmf8820& driver() { return drv_; }
+
+ private:
+  class HistogramStreamer;
+  void handleFrame();
+  void sendHello();
+  void sendStatus();
+  void sendAck(uint8_t id, uint8_t seq);
+  void sendNack(uint8_t id, uint8_t seq, tofproto::ErrorCode code, uint32_t detail);
+  void sendError(tmf8820::Status status);
+  void sendLog(tofproto::LogLevel level, const char* text);
+  tmf8820::Status bootSensor(bool force_download, bool reload_calibration = false);
+  tmf8820::Status applyConfig();
+  tmf8820::MeasureConfig measureConfig() const;
+  void measureOnce();
+  void fail(tmf8820::Status status);
+  uint8_t nextSeq() { return seq_++; }
+
+  tmf8820::Tmf8820 drv_;
+  tmf8820::Clock& clock_;
+  Storage& storage_;
+  tofproto::FrameEncoder enc_;
+  const tmf8820::ImageSource& image_;
+  BusSpeed* speed_;
+  tofproto::CommandDecoder dec_;
+  tofproto::ConfigureMsg cfg_;
+  uint8_t plane_buffer_[kPlaneBufferBytes];
+  tmf8820::HistogramAssembler assembler_;
+  AppCounters counters_;
+  uint32_t boot_counter_ = 0;
+  uint32_t serial_ = 0;
+  uint8_t bl_minor_ = 0;
+  uint8_t app_version_[4] = {0, 0, 0, 0};
+  uint32_t image_crc_ = 0;
+  bool sensor_ready_ = false;
+  bool measuring_ = false;      // host asked for measurements
+  bool recovering_ = false;
+  uint32_t last_attempt_us_ = 0;
+  uint32_t frame_seq_ = 0;
+  uint32_t frames_left_ = 0;    // 0 = until STOP
+  uint8_t seq_ = 0;
+};
+
+}  // namespace tofapp
