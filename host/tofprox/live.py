@@ -104,8 +104,9 @@ class LiveProcessor:
         self.detector = detector
         self.channel = channel
         self.expected_boot = expected_boot
-        self.sync = sync or ClockSync()
-        self.joints = joints or JointBuffer()
+        # `is None`, not `or`: an empty ClockSync / JointBuffer has len 0 and is falsy.
+        self.sync = ClockSync() if sync is None else sync
+        self.joints = JointBuffer() if joints is None else joints
         self._lock = threading.Lock()
         self.last: tuple[np.ndarray, np.ndarray | None, Any] | None = None  # hist, q, detection
 

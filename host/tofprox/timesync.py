@@ -124,8 +124,11 @@ class ClockSync:
 
     @property
     def drift(self) -> float:
-        """Estimated rate error of the device clock (slope − 1), dimensionless."""
-        return self._params()[2] - 1.0
+        """Estimated rate error of the device clock relative to the host's, dimensionless.
+
+        +300e-6 means the device clock runs 300 ppm fast (host = device / (1 + drift)).
+        """
+        return 1.0 / self._params()[2] - 1.0
 
     def to_host(self, device_us: int | np.ndarray) -> float | np.ndarray:
         """Host time, s, of device time ``device_us`` (µs)."""

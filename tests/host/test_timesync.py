@@ -24,7 +24,7 @@ def test_clock_sync_offset_drift_and_reset_on_reboot():
         dev_us = 1_000_000 + k * 300_000
         true_host = 50.0 + (dev_us * 1e-6) * (1 + 200e-6)
         sync.add(dev_us, true_host + 0.002 + rng.exponential(0.004))
-    assert sync.drift == pytest.approx(200e-6, abs=5e-6)
+    assert sync.drift == pytest.approx(-200e-6, abs=5e-6)  # host runs 200 ppm faster
     t = 1_000_000 + 200 * 300_000
     assert sync.to_host(t) == pytest.approx(50.0 + t * 1e-6 * (1 + 200e-6) + 0.002, abs=1e-3)
     sync.add(5, 200.0)  # device clock went backwards: restart

@@ -1,0 +1,75 @@
+# SPDX-License-Identifier: MIT
+"""Crash-resume: SIGKILL a sweep mid-run, resume it; every pose exactly once with all frames."""
+
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+from tofprox.cli import main
+from tofprox.store import CaptureStore
+
+
+def _count(path):
+    try:
+        db = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=1)
+        n = db.execute("SELECT COUNT(*) FROM poses").fetchone()[0]
+        db.close()
+        return n
+    except sqlite3.Error:
+        return 0
+
+
+def test_sigkill_then_resume(tmp_path, small_config):
+    # 5 x 5 x 4 = 100 poses of 6 frames
+    cfg = small_config(start=(-150, -90, -60), stop=(-30, 30, 30), step=(30, 30, 30), n_frames=6)
+    out = tmp_path / "ref.sqlite"
+    proc = subprocess.Popen([sys.executable, "-m", "tofprox", "sweep", "--config", str(cfg),
+                             "-o", str(out), "--no-progress"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60
+    while _count(out) < 10 and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    assert proc.poll() is None, "sweep finished before it could be killed; enlarge the grid"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(10)
+    with CaptureStore(out, readonly=True) as st:
+        before = {i: h.copy() for i, _, h in st.poses()}
+    assert 10 <= len(before) < 100
+
+    # Without --resume the existing store is refused, and nothing is touched.
+    assert main(["sweep", "--config", str(cfg), "-o", str(out), "--no-progress"]) == 1
+    assert main(["sweep", "--config", str(cfg), "-o", str(out), "--resume", "--no-progress"]) == 0
+
+    with CaptureStore(out, readonly=True) as st:
+        poses = list(st.poses())
+        assert sorted(i for i, _, _ in poses) == list(range(100))  # each exactly once
+        for i, q, h in poses:
+            assert h.shape == (6, 128)
+            np.testing.assert_allclose(q, st_q(st, i))
+            if i in before:
+                np.testing.assert_array_equal(h, before[i])  # nothing recorded was lost
+    db = sqlite3.connect(out)
+    per_pose = db.execute("SELECT pose_index, COUNT(*) FROM frames GROUP BY pose_index").fetchall()
+    assert len(per_pose) == 100 and {n for _, n in per_pose} == {6}
+
+
+def st_q(st, i):
+    from tofprox.sweep import Grid
+    g = st.meta["grid"]
+    return Grid(tuple(g["joints"]), tuple(g["start"]), tuple(g["step"]), tuple(g["count"]),
+                tuple(g["base_q"])).q_of(i)
+
+
+def test_resume_refuses_a_different_grid(tmp_path, small_config, capsys):
+    out = tmp_path / "ref.sqlite"
+    cfg = small_config(n_frames=3)
+    assert main(["sweep", "--config", str(cfg), "-o", str(out), "--no-progress"]) == 0
+    other = small_config(step=(30, 30, 15), stop=(-60, 0, 30), n_frames=3, name="other.toml")
+    assert main(["sweep", "--config", str(other), "-o", str(out), "--resume",
+                 "--no-progress"]) == 1
+    assert "grid differs" in capsys.readouterr().err
