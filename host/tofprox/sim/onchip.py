@@ -1,0 +1,90 @@
+# SPDX-License-Identifier: MIT
+"""A simple stand-in for the TMF8820's on-chip distance algorithm (two objects per zone).
+
+The real algorithm is closed; this model [G] reproduces the behaviour the paper relies on:
+the chip reports the closest *strong* peaks only. Steps, per histogram:
+
+1. DC = median of bins 0..9 (before the crosstalk peak); signal = counts − DC;
+   σ = √counts.
+2. The crosstalk region (bins < b(0) + ``xtalk_exclusion_bins``) is ignored.
+3. Candidate peaks: local maxima with signal/σ ≥ ``min_snr``.
+4. Only peaks whose signal is ≥ ``relative_threshold`` × the strongest peak are kept, so a
+   weak return behind the robot's big return (further attenuated by pile-up) is not
+   reported — the blind spot the paper demonstrates.
+5. The first two kept peaks in range order, at least ``min_separation_bins`` apart, become
+   object 1 and object 2: distance from the parabolic sub-bin peak through b(r)
+   (mm, 0 = none) and confidence = min(255, round(SNR)).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from tofprox.sim.pulse import ZERO_BIN, bin_to_range
+
+__all__ = ["OnchipParams", "onchip_distances"]
+
+
+@dataclass(frozen=True)
+class OnchipParams:
+    """Tunables of :func:`onchip_distances` (all [G])."""
+
+    xtalk_exclusion_bins: float = 2.5
+    min_snr: float = 8.0
+    relative_threshold: float = 0.2
+    min_separation_bins: int = 4
+
+
+def _one(h: np.ndarray, p: OnchipParams) -> tuple[list[int], list[int]]:
+    dc = float(np.median(h[:10]))
+    sig = h - dc
+    sigma = np.sqrt(np.maximum(h, 1.0))
+    first = int(np.ceil(ZERO_BIN + p.xtalk_exclusion_bins))
+    i = np.arange(max(first, 1), len(h) - 1)
+    is_max = (sig[i] >= sig[i - 1]) & (sig[i] > sig[i + 1]) & (sig[i] / sigma[i] >= p.min_snr)
+    peaks = i[is_max]
+    if peaks.size == 0:
+        return [0, 0], [0, 0]
+    strongest = sig[peaks].max()
+    peaks = peaks[sig[peaks] >= p.relative_threshold * strongest]
+    chosen: list[int] = []
+    for k in peaks:
+        if not chosen or k - chosen[-1] >= p.min_separation_bins:
+            chosen.append(int(k))
+        if len(chosen) == 2:
+            break
+    dist, conf = [0, 0], [0, 0]
+    for slot, k in enumerate(chosen):
+        a, b, c = np.log(np.maximum(h[k - 1:k + 2] - dc, 1.0))
+        den = a - 2 * b + c
+        off = 0.5 * (a - c) / den if den < 0 else 0.0
+        dist[slot] = max(int(round(1000 * float(bin_to_range(k + off)))), 0)
+        conf[slot] = int(min(255, round(sig[k] / sigma[k])))
+    return dist, conf
+
+
+def onchip_distances(counts: np.ndarray, params: OnchipParams = OnchipParams()) -> tuple[np.ndarray, np.ndarray]:
+    """On-chip style results for full 128-bin histograms.
+
+    Parameters
+    ----------
+    counts:
+        ``(..., 128)`` counts (noisy frames or noise-free means).
+
+    Returns
+    -------
+    distance_mm:
+        ``(..., 2)`` int, objects 1 and 2 (0 = none), mm.
+    confidence:
+        ``(..., 2)`` int 0..255.
+    """
+    counts = np.asarray(counts, dtype=float)
+    if counts.shape[-1] < 20:
+        raise ValueError(f"need full histograms (128 bins), got {counts.shape[-1]} bins")
+    flat = counts.reshape(-1, counts.shape[-1])
+    res = [_one(h, params) for h in flat]
+    dist = np.array([r[0] for r in res], dtype=np.int64).reshape(counts.shape[:-1] + (2,))
+    conf = np.array([r[1] for r in res], dtype=np.int64).reshape(counts.shape[:-1] + (2,))
+    return dist, conf

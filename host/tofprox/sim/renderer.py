@@ -1,0 +1,255 @@
+# SPDX-License-Identifier: MIT
+"""First-hit ray casting and radiometry → fine-resolution transients (per pulse).
+
+For a batch of N scene states, each part's pose is given in the **sensor frame**
+(``(N, 4, 4)`` or ``(4, 4)`` if it does not move relative to the sensor). Every ray starts
+at the sensor origin. Per ray (sensor-model.md §4.1):
+
+    λ = k0 · π·f_r(v, v) · cosθ · O(r) · dΩ / r²      detections per pulse
+
+deposited at the mode position b(r) on a grid of ``FINE`` positions per bin (linear
+splatting). The IRF is applied later (:mod:`tofprox.sim.electronics`). Ambient light is
+tracked as a per-channel weight Σ dΩ · (ρ_d / 0.5) · shadow(r), with the room's albedo 0.5 for
+rays that hit nothing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from tofprox.interfaces import N_BINS
+from tofprox.sim.materials import brdf_colocated
+from tofprox.sim.parts import Part
+from tofprox.sim.pulse import FINE, range_to_bin
+
+__all__ = ["Radiometry", "RaySet", "overlap", "ambient_shadow", "cast_transients"]
+
+
+@dataclass(frozen=True)
+class Radiometry:
+    """Photon-budget constants.
+
+    Attributes
+    ----------
+    k0:
+        Detections per pulse from a unit Lambertian patch: λ = k0·ρ·cosθ·O·dΩ/r², m²·sr⁻¹ [M].
+    overlap_r0, overlap_power:
+        Near-range overlap O(r) = 1 / (1 + (r0 / r)^p) [M, planar set, 3–40 cm].
+    near_cut_r0, near_cut_power:
+        Extra factor 1 / (1 + (r1 / r)^k) on O(r) that empties the zone below ≈2.5 cm
+        [M, refitted on the planar set at 2–6.5 cm; ≈1 beyond 7 cm].
+    shadow_r0, shadow_power:
+        Ambient seen by a ray that hits a surface at r is × 1 / (1 + (r_s / r)^p_s): the sensor
+        shadows the surface it is close to [M, planar set pre-peak DC at 3.5–40 cm]; it replaces
+        the "no ambient within 3 cm" rule of sensor-model.md §4.1.
+    room_albedo:
+        Effective albedo of the (out-of-range) room for ambient light.
+    nlos_gain:
+        Global factor on three-bounce paths (tube curvature divergence) [G]; 0 disables them.
+    """
+
+    k0: float = 0.5
+    overlap_r0: float = 0.0864
+    overlap_power: float = 2.74
+    near_cut_r0: float = 0.036
+    near_cut_power: float = 7.15
+    shadow_r0: float = 0.089
+    shadow_power: float = 3.46
+    room_albedo: float = 0.5
+    nlos_gain: float = 0.0
+
+
+def overlap(r: np.ndarray, radiometry: Radiometry = Radiometry()) -> np.ndarray:
+    """Near-range emitter/receiver overlap factor O(r) (r in m)."""
+    r = np.maximum(np.asarray(r, dtype=float), 1e-6)
+    return 1.0 / ((1.0 + (radiometry.overlap_r0 / r) ** radiometry.overlap_power)
+                  * (1.0 + (radiometry.near_cut_r0 / r) ** radiometry.near_cut_power))
+
+
+def ambient_shadow(r: np.ndarray, radiometry: Radiometry = Radiometry()) -> np.ndarray:
+    """Fraction of ambient light a surface at range ``r`` (m) still receives near the sensor."""
+    r = np.maximum(np.asarray(r, dtype=float), 1e-6)
+    return 1.0 / (1.0 + (radiometry.shadow_r0 / r) ** radiometry.shadow_power)
+
+
+@dataclass(frozen=True)
+class RaySet:
+    """All rays of a render: directions in the sensor frame, solid angles and channel ids.
+
+    Attributes
+    ----------
+    dirs:
+        ``(R, 3)`` unit directions.
+    domega:
+        ``(R,)`` sr per ray.
+    slot:
+        ``(R,)`` index of the output slot (0..n_slots−1) each ray belongs to.
+    n_slots:
+        Number of output slots (channels rendered).
+    """
+
+    dirs: np.ndarray
+    domega: np.ndarray
+    slot: np.ndarray
+    n_slots: int
+
+
+def _intersect_part(part: Part, sensor_from_part: np.ndarray, dirs: np.ndarray, origins=None):
+    """Hit distance, λ factor (without O, dΩ) and local geometry for one part.
+
+    Returns (t, lam, hit) with shapes (M, R) where M = batch of poses (1 if static).
+    """
+    part_from_sensor = np.linalg.inv(sensor_from_part)
+    rot = part_from_sensor[..., :3, :3]
+    d_local = np.einsum("...ij,...rj->...ri", rot, np.broadcast_to(dirs, rot.shape[:-2] + dirs.shape[-2:])) \
+        if dirs.ndim == 3 else np.einsum("...ij,rj->...ri", rot, dirs)
+    if origins is None:
+        o_local = part_from_sensor[..., None, :3, 3]
+    else:
+        o_local = np.einsum("...ij,...rj->...ri", rot, origins) + part_from_sensor[..., None, :3, 3]
+    hit = part.shape.intersect(o_local, d_local)
+    v = -d_local
+    cos_n = np.sum(v * hit.normal, axis=-1)
+    cos_x = np.sum(v * hit.tangent, axis=-1)
+    bitangent = np.cross(hit.normal, hit.tangent)
+    cos_y = np.sum(v * bitangent, axis=-1)
+    lit = np.isfinite(hit.t) & (cos_n > 0)
+    t = np.where(np.isfinite(hit.t), hit.t, np.inf)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lam = np.where(lit, brdf_colocated(part.material, cos_n, cos_x, cos_y) * np.maximum(cos_n, 0)
+                       / np.where(lit, t * t, 1.0), 0.0)
+    return t, lam, hit, d_local, o_local, rot
+
+
+def cast_transients(parts: list[Part], poses: list[np.ndarray], n_batch: int, rays: RaySet,
+                    radiometry: Radiometry = Radiometry(), n_bins: int = N_BINS,
+                    fine: int = FINE) -> tuple[np.ndarray, np.ndarray]:
+    """Render the per-pulse fine transients of a batch of scene states.
+
+    Parameters
+    ----------
+    parts:
+        Scene parts.
+    poses:
+        Per part, its pose in the sensor frame: ``(n_batch, 4, 4)`` or ``(4, 4)`` (static).
+    n_batch:
+        Number of scene states N.
+    rays:
+        The ray set (all rendered channels).
+
+    Returns
+    -------
+    transient:
+        ``(N, n_slots, n_bins·fine)`` detections per pulse at mode positions j / fine.
+    ambient_weight:
+        ``(N, n_slots)`` Σ dΩ·(ρ_d/0.5) over rays that see ambient light, sr.
+    """
+    n_rays = len(rays.domega)
+    best_t = np.full((n_batch, n_rays), np.inf)
+    best_lam = np.zeros((n_batch, n_rays))
+    best_rho = np.full((n_batch, n_rays), radiometry.room_albedo)
+    best_part = np.full((n_batch, n_rays), -1)
+    best_geom: list = []
+    for k, (part, pose) in enumerate(zip(parts, poses)):
+        t, lam, hit, d_local, o_local, rot = _intersect_part(part, np.asarray(pose), rays.dirs)
+        t = np.broadcast_to(t, best_t.shape)
+        closer = t < best_t
+        best_t = np.where(closer, t, best_t)
+        best_lam = np.where(closer, np.broadcast_to(lam, best_lam.shape), best_lam)
+        best_rho = np.where(closer, part.material.rho_d, best_rho)
+        best_part = np.where(closer, k, best_part)
+        best_geom.append((hit, rot))
+    hit_any = np.isfinite(best_t)
+    r = np.where(hit_any, best_t, 1.0)
+    lam = radiometry.k0 * best_lam * overlap(r, radiometry) * rays.domega
+    if radiometry.nlos_gain > 0:
+        extra_lam, extra_range = _three_bounce(parts, poses, best_t, best_part, best_geom, rays, radiometry)
+    else:
+        extra_lam = extra_range = None
+    seen = np.where(hit_any, best_rho * ambient_shadow(r, radiometry), radiometry.room_albedo) / 0.5
+    amb = np.zeros((n_batch, rays.n_slots))
+    np.add.at(amb.T, rays.slot, (seen * rays.domega).T)
+
+    transient = np.zeros((n_batch, rays.n_slots, n_bins * fine))
+    _splat(transient, np.where(hit_any, best_t, np.nan), lam, rays.slot, fine)
+    if extra_lam is not None:
+        _splat(transient, extra_range, extra_lam, rays.slot, fine)
+    return transient, amb
+
+
+def _splat(transient: np.ndarray, rng_m: np.ndarray, lam: np.ndarray, slot: np.ndarray, fine: int) -> None:
+    """Add ``lam`` at fine positions of ranges ``rng_m`` (NaN = nothing), linear weights."""
+    n_batch, n_slots, length = transient.shape
+    pos = range_to_bin(np.nan_to_num(rng_m, nan=-1e3)) * fine
+    ok = np.isfinite(rng_m) & (pos >= 0) & (pos < length - 1) & (lam > 0)
+    lo = np.floor(pos).astype(np.int64)
+    frac = pos - lo
+    row = (np.arange(n_batch)[:, None] * n_slots + slot[None, :]) * length
+    idx = (row + lo)[ok]
+    w = lam[ok]
+    f = frac[ok]
+    flat = transient.reshape(-1)
+    size = flat.size
+    flat += np.bincount(idx, weights=w * (1 - f), minlength=size)[:size]
+    flat += np.bincount(idx + 1, weights=w * f, minlength=size)[:size]
+
+
+def _three_bounce(parts, poses, best_t, best_part, best_geom, rays, radiometry):
+    """Sensor → specular robot part → external object → (image source) → sensor paths.
+
+    Image-source approximation (sensor-model.md §7): the mirror ray from each specular hit is
+    cast against the external objects; weight k0·ρ_s²·ρ_obj·cosθ_obj·O(L)·dΩ/L² · nlos_gain
+    at range L = r1 + r2, where cosθ_obj is taken w.r.t. the returning mirror direction.
+    """
+    n_batch, n_rays = best_t.shape
+    lam_out = np.zeros((n_batch, n_rays))
+    range_out = np.full((n_batch, n_rays), np.nan)
+    objects = [k for k, p in enumerate(parts) if not p.robot]
+    if not objects:
+        return lam_out, range_out
+    # Hit points and mirrored directions in the sensor frame.
+    p_hit = np.zeros((n_batch, n_rays, 3))
+    mirror = np.zeros((n_batch, n_rays, 3))
+    rho_s = np.zeros((n_batch, n_rays))
+    d = np.broadcast_to(rays.dirs, (n_batch, n_rays, 3))
+    for k, part in enumerate(parts):
+        if not part.robot or part.material.rho_s <= 0:
+            continue
+        sel = best_part == k
+        if not sel.any():
+            continue
+        hit, rot = best_geom[k]
+        n_sensor = np.einsum("...ji,...rj->...ri", rot, hit.normal)  # rotᵀ · n_local
+        n_sensor = np.broadcast_to(n_sensor, (n_batch, n_rays, 3))
+        refl = d - 2 * np.sum(d * n_sensor, axis=-1, keepdims=True) * n_sensor
+        mirror = np.where(sel[..., None], refl, mirror)
+        p_hit = np.where(sel[..., None], d * best_t[..., None], p_hit)
+        rho_s = np.where(sel, part.material.rho_s, rho_s)
+    active = rho_s > 0
+    if not active.any():
+        return lam_out, range_out
+    t2_best = np.full((n_batch, n_rays), np.inf)
+    cos_best = np.zeros((n_batch, n_rays))
+    rho_best = np.zeros((n_batch, n_rays))
+    for k in objects:
+        part = parts[k]
+        sensor_from_part = np.broadcast_to(np.asarray(poses[k]), (n_batch, 4, 4))
+        part_from_sensor = np.linalg.inv(sensor_from_part)
+        rot = part_from_sensor[:, :3, :3]
+        o_local = np.einsum("nij,nrj->nri", rot, p_hit) + part_from_sensor[:, None, :3, 3]
+        d_local = np.einsum("nij,nrj->nri", rot, mirror)
+        hit = part.shape.intersect(o_local, d_local)
+        cos_o = -np.sum(d_local * hit.normal, axis=-1)
+        closer = (hit.t < t2_best) & active & (cos_o > 0)
+        t2_best = np.where(closer, hit.t, t2_best)
+        cos_best = np.where(closer, cos_o, cos_best)
+        rho_best = np.where(closer, part.material.rho_d, rho_best)
+    ok = np.isfinite(t2_best)
+    total = best_t + np.where(ok, t2_best, 0.0)
+    lam = radiometry.k0 * radiometry.nlos_gain * rho_s ** 2 * rho_best * cos_best \
+        * overlap(np.where(ok, total, 1.0), radiometry) * rays.domega / np.where(ok, total, 1.0) ** 2
+    lam_out = np.where(ok, lam, 0.0)
+    range_out = np.where(ok, total, np.nan)  # path 2·(r1 + r2) ↔ one-way range r1 + r2
+    return lam_out, range_out

@@ -1,0 +1,279 @@
+# SPDX-License-Identifier: MIT
+"""Batch rendering of a :class:`SimWorld`: noise-free means, noisy frames, on-chip distances.
+
+Channel layout (Frame.channel): 0 = reference, 1..9 = zones of the 3x3 map (zone index
+i ↔ channel i + 1). With ``zones="paper"`` (default) channel 5 holds the project's
+10°-diagonal detection zone ("custom SPAD map: channel 5 is the 10°-diagonal zone") and
+the other zones are SPAD map 1's; with ``zones="map1"`` all nine are map 1's (channel 5 =
+the 0.032 sr centre zone of the real data sets).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+from collections import OrderedDict
+from typing import Sequence
+
+import numpy as np
+
+from tofprox.interfaces import N_BINS
+from tofprox.sim.electronics import (REFERENCE_PULSES, ElectronicsParams, PowerState, ambient_level,
+                                     reference_counts, sample_counts, zone_counts)
+from tofprox.sim.kinematics import link_poses
+from tofprox.sim.parts import WORLD, Part
+from tofprox.sim.pulse import FINE
+from tofprox.sim.renderer import Radiometry, RaySet, cast_transients
+from tofprox.sim.world import SimWorld
+from tofprox.sim.zones import DETECTION_ZONE, MAP1_ZONES, ZoneSpec, zone_rays
+
+__all__ = ["DETECTION_CHANNEL", "N_CHANNELS", "zone_layout", "SimScene"]
+
+#: Frame.channel of the detection zone.
+DETECTION_CHANNEL = 5
+#: Channels per measurement (reference + 9 zones).
+N_CHANNELS = 10
+
+
+def zone_layout(name: str = "paper") -> dict[int, ZoneSpec]:
+    """Channel (1..9) → zone for a named layout (``"paper"`` or ``"map1"``)."""
+    zones = {i + 1: z for i, z in enumerate(MAP1_ZONES)}
+    if name == "paper":
+        zones[DETECTION_CHANNEL] = DETECTION_ZONE
+    elif name != "map1":
+        raise ValueError(f"unknown zone layout {name!r}; use 'paper' or 'map1'")
+    return zones
+
+
+def _objects_key(objects) -> str:
+    h = hashlib.sha1()
+    for obj in objects:
+        h.update(obj.name.encode())
+        h.update(obj.parent.encode())
+        h.update(np.ascontiguousarray(obj.pose).tobytes())
+        h.update(repr([(p.shape, p.material, p.pose.tobytes()) for p in obj.parts]).encode())
+    return h.hexdigest()
+
+
+class SimScene:
+    """Fast renderer of a world for batches of joint vectors.
+
+    Parameters
+    ----------
+    world:
+        The world (robot, mount, objects, environment).
+    zones:
+        ``"paper"`` / ``"map1"`` or a dict channel → :class:`ZoneSpec`.
+    n_side:
+        Rays per zone = n_side² (32 → 1024, sensor-model default; 16 is enough for tests).
+    ray_seed:
+        Seed of the stratified jitter, fixed so that sweeps are smooth in q.
+    radiometry, electronics:
+        Physical constants.
+    chunk:
+        Poses cast per vectorised batch (memory ≈ chunk × rays × 200 B).
+    nlos_gain:
+        Weight of three-bounce paths when a render asks for ``three_bounce=True`` [G].
+    cache_size:
+        Transients kept (per pose, channel set and object set).
+    """
+
+    def __init__(self, world: SimWorld, zones="paper", n_side: int = 32, ray_seed: int = 0,
+                 radiometry: Radiometry = Radiometry(), electronics: ElectronicsParams = ElectronicsParams(),
+                 chunk: int = 64, cache_size: int = 50_000, nlos_gain: float = 0.5) -> None:
+        self.world = world
+        self.zones = zone_layout(zones) if isinstance(zones, str) else dict(zones)
+        self.n_side = int(n_side)
+        self.ray_seed = int(ray_seed)
+        self.radiometry = radiometry
+        self.electronics = electronics
+        self.chunk = int(chunk)
+        self.nlos_gain = float(nlos_gain)
+        self._rays: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._cache: OrderedDict = OrderedDict()
+        self._cache_size = int(cache_size)
+        self.cache_hits = 0
+
+    # ----------------------------------------------------------------- rays
+    def _zone_rays(self, channel: int):
+        if channel not in self._rays:
+            if channel not in self.zones:
+                raise ValueError(f"channel {channel} has no zone; zone channels are {sorted(self.zones)}")
+            rng = np.random.default_rng([self.ray_seed, channel])
+            self._rays[channel] = zone_rays(self.zones[channel], self.n_side, rng)
+        return self._rays[channel]
+
+    def ray_set(self, channels: Sequence[int]) -> RaySet:
+        """Rays of the zone channels in ``channels`` (channel 0 has none)."""
+        dirs, dom, slot = [], [], []
+        for k, ch in enumerate(channels):
+            if ch == 0:
+                continue
+            d, w = self._zone_rays(ch)
+            dirs.append(d)
+            dom.append(w)
+            slot.append(np.full(len(w), k))
+        if not dirs:
+            return RaySet(np.zeros((0, 3)), np.zeros(0), np.zeros(0, int), len(channels))
+        return RaySet(np.concatenate(dirs), np.concatenate(dom), np.concatenate(slot), len(channels))
+
+    # ------------------------------------------------------------- geometry
+    def sensor_poses(self, q_batch: np.ndarray) -> np.ndarray:
+        """``(N, 4, 4)`` world poses of the sensor frame."""
+        links = link_poses(np.atleast_2d(q_batch))
+        return links[self.world.mount.link] @ self.world.mount.pose()
+
+    def _part_poses(self, parts: list[Part], q_batch: np.ndarray) -> list[np.ndarray]:
+        mount = self.world.mount
+        links = link_poses(q_batch)
+        links[WORLD] = np.broadcast_to(np.eye(4), (len(q_batch), 4, 4))
+        sensor_from_world = np.linalg.inv(links[mount.link] @ mount.pose())
+        link_from_sensor_static = np.linalg.inv(mount.pose())
+        poses = []
+        for part in parts:
+            if part.parent == mount.link:
+                poses.append(link_from_sensor_static @ part.pose)  # static w.r.t. the sensor
+            elif part.parent in links:
+                poses.append(sensor_from_world @ links[part.parent] @ part.pose)
+            else:
+                raise ValueError(f"part {part.name!r} has unknown parent {part.parent!r}")
+        return poses
+
+    def _radiometry(self, three_bounce: bool) -> Radiometry:
+        return dataclasses.replace(self.radiometry, nlos_gain=self.nlos_gain if three_bounce else 0.0)
+
+    def transients(self, q_batch: np.ndarray, channels: Sequence[int], objects=None,
+                   progress=None, three_bounce: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """Per-pulse fine transients and ambient weights, cached per pose.
+
+        Returns ``(N, C, 128·FINE)`` and ``(N, C)`` for the C entries of ``channels``
+        (channel 0 entries are zero: the reference channel has no scene rays).
+        """
+        q_batch = np.atleast_2d(np.asarray(q_batch, dtype=float))
+        if q_batch.shape[-1] != 6:
+            raise ValueError(f"q_batch must be (N, 6) rad, got {q_batch.shape}")
+        channels = tuple(int(c) for c in channels)
+        objs = self.world.objects if objects is None else tuple(objects)
+        base_key = (channels, _objects_key(objs), self.world.version if objects is None else -1,
+                    self.n_side, self.ray_seed, bool(three_bounce))
+        n = len(q_batch)
+        out = np.zeros((n, len(channels), N_BINS * FINE), dtype=np.float64)
+        amb = np.zeros((n, len(channels)))
+        keys = [base_key + (q.tobytes(),) for q in q_batch]
+        todo = []
+        for i, key in enumerate(keys):
+            hit = self._cache.get(key)
+            if hit is None:
+                todo.append(i)
+            else:
+                self._cache.move_to_end(key)
+                out[i], amb[i] = hit
+                self.cache_hits += 1
+        if todo:
+            parts = self.world.parts(objs)
+            rays = self.ray_set(channels)
+            for start in range(0, len(todo), self.chunk):
+                idx = np.array(todo[start:start + self.chunk])
+                poses = self._part_poses(parts, q_batch[idx])
+                tr, aw = cast_transients(parts, poses, len(idx), rays, self._radiometry(three_bounce))
+                out[idx], amb[idx] = tr, aw
+                for j, i in enumerate(idx):
+                    self._cache[keys[i]] = (tr[j].astype(np.float32), aw[j])
+                if progress is not None:
+                    progress.update(len(idx))
+            while len(self._cache) > self._cache_size:
+                self._cache.popitem(last=False)
+        return out, amb
+
+    # ------------------------------------------------------------ counts
+    def render_mean(self, q_batch, channels: Sequence[int] = (DETECTION_CHANNEL,), *, objects=None,
+                    power: PowerState = PowerState(), ambient="dim_led", kilo_iterations: int = 4000,
+                    three_bounce: bool = False, progress=None) -> np.ndarray:
+        """Noise-free expected counts ``(N, C, 128)`` (after pile-up and gain).
+
+        Parameters
+        ----------
+        q_batch:
+            ``(N, 6)`` or ``(6,)`` joint vectors, rad.
+        channels:
+            Frame channels to render (0 = reference, 1..9 zones); default the detection zone.
+        objects:
+            External objects to use instead of the world's (None = the world's).
+        power:
+            Power-up state (gain, time shift, crosstalk scale).
+        ambient:
+            Preset name (dark / dim_led / fluorescent / halogen) or level A.
+        kilo_iterations:
+            Pulses per frame / 1000.
+        three_bounce:
+            Add sensor → specular robot part → object paths (NLOS, sensor-model.md §7).
+        progress:
+            Optional tqdm-like object; ``update(n)`` is called per rendered chunk.
+        """
+        tr, aw = self.transients(q_batch, channels, objects, progress, three_bounce)
+        return self._counts(tr, aw, channels, power, ambient, kilo_iterations)
+
+    def _counts(self, tr, aw, channels, power, ambient, kilo_iterations) -> np.ndarray:
+        if kilo_iterations <= 0:
+            raise ValueError(f"kilo_iterations must be > 0, got {kilo_iterations}")
+        a = ambient_level(ambient)
+        n_pulses = int(kilo_iterations) * 1000
+        mean = zone_counts(tr, aw, power=power, ambient=a, n_pulses=n_pulses, params=self.electronics)
+        for k, ch in enumerate(channels):
+            if int(ch) == 0:
+                mean[:, k] = reference_counts(power=power, n_pulses=n_pulses, params=self.electronics)
+        return mean
+
+    def render_mean_rows(self, q_batch, objects_rows, channels: Sequence[int] = (DETECTION_CHANNEL,), *,
+                         power: PowerState = PowerState(), ambient="dim_led", kilo_iterations: int = 4000,
+                         three_bounce: bool = False) -> np.ndarray:
+        """Like :meth:`render_mean`, but row i shows the objects ``objects_rows[i]`` only.
+
+        Rows whose objects have the same structure (shapes, materials, parents) are cast
+        together in one vectorised batch with per-row poses. Not cached.
+
+        Parameters
+        ----------
+        q_batch:
+            ``(N, 6)`` joint vectors, rad.
+        objects_rows:
+            Length-N sequence; each entry a :class:`SceneObject`, a list of them, or None.
+        """
+        q_batch = np.atleast_2d(np.asarray(q_batch, dtype=float))
+        if len(objects_rows) != len(q_batch):
+            raise ValueError(f"{len(objects_rows)} object rows for {len(q_batch)} joint vectors")
+        channels = tuple(int(c) for c in channels)
+        rows = []
+        for entry in objects_rows:
+            objs = [] if entry is None else ([entry] if not isinstance(entry, (list, tuple)) else list(entry))
+            rows.append([p for o in objs for p in o.scene_parts()])
+        groups: dict = {}
+        for i, parts in enumerate(rows):
+            key = tuple((repr(p.shape), p.material, p.parent) for p in parts)
+            groups.setdefault(key, []).append(i)
+        n = len(q_batch)
+        tr = np.zeros((n, len(channels), N_BINS * FINE))
+        aw = np.zeros((n, len(channels)))
+        rays = self.ray_set(channels)
+        radiometry = self._radiometry(three_bounce)
+        base = self.world.parts(objects=[])
+        for idx_all in groups.values():
+            for start in range(0, len(idx_all), self.chunk):
+                idx = np.array(idx_all[start:start + self.chunk])
+                template = rows[idx[0]]
+                stacked = [dataclasses.replace(p, pose=np.stack([rows[i][k].pose for i in idx]))
+                           for k, p in enumerate(template)]
+                parts = base + stacked
+                poses = self._part_poses(parts, q_batch[idx])
+                tr[idx], aw[idx] = cast_transients(parts, poses, len(idx), rays, radiometry)
+        return self._counts(tr, aw, channels, power, ambient, kilo_iterations)
+
+    @staticmethod
+    def sample(mean: np.ndarray, n_frames: int, rng: np.random.Generator) -> np.ndarray:
+        """Integer frames ``(N, n_frames, ...)`` (uint32, Poisson, 24-bit cap) of means ``(N, ...)``."""
+        return sample_counts(mean, rng, n_frames)
+
+    def render(self, q_batch, n_frames: int, rng: np.random.Generator,
+               channels: Sequence[int] = (DETECTION_CHANNEL,), **kwargs) -> np.ndarray:
+        """Noisy frames ``(N, n_frames, C, 128)`` uint32; ``kwargs`` as :meth:`render_mean`."""
+        return self.sample(self.render_mean(q_batch, channels, **kwargs), n_frames, rng)

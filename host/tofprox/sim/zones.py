@@ -1,0 +1,85 @@
+# SPDX-License-Identifier: MIT
+"""Zone fields of view and their ray sets.
+
+The 3x3 table is SPAD map 1 from uwgraphics/ProximityPlanarRecovery zone_spec.json
+(sensor-model.md §3.1); the project's detection zone is a 7.07° × 7.07° square
+(10° diagonal, Ω ≈ 0.0152 sr, §3.2). Angles in rad in the sensor frame: x horizontal,
+y vertical, boresight +z.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["ZoneSpec", "MAP1_ZONES", "DETECTION_ZONE", "zone_rays", "solid_angle"]
+
+
+@dataclass(frozen=True)
+class ZoneSpec:
+    """A rectangular zone: centre angles and full widths, rad."""
+
+    cx: float
+    cy: float
+    width: float
+    height: float
+
+    def bounds_tan(self) -> tuple[float, float, float, float]:
+        """The zone in tangent-plane coordinates (u = tan θx, v = tan θy)."""
+        return (np.tan(self.cx - self.width / 2), np.tan(self.cx + self.width / 2),
+                np.tan(self.cy - self.height / 2), np.tan(self.cy + self.height / 2))
+
+
+def _omega_corner(u, v):
+    return np.arctan(u * v / np.sqrt(1 + u * u + v * v))
+
+
+def solid_angle(zone: ZoneSpec) -> float:
+    """Exact solid angle (sr) of the zone's rectangle on the tangent plane z = 1."""
+    u0, u1, v0, v1 = zone.bounds_tan()
+    return float(_omega_corner(u1, v1) - _omega_corner(u0, v1) - _omega_corner(u1, v0)
+                 + _omega_corner(u0, v0))
+
+
+_W5, _W4, _H = 0.2092, 0.1676, 0.1934
+#: SPAD map 1, zone index i = sensor channel i + 1 (centre zone index 4 = channel 5).
+MAP1_ZONES: tuple[ZoneSpec, ...] = (
+    ZoneSpec(0.1884, 0.1934, _W5, _H), ZoneSpec(0.1884, 0.0, _W5, _H), ZoneSpec(0.1884, -0.1934, _W5, _H),
+    ZoneSpec(0.0, 0.1934, _W4, _H), ZoneSpec(0.0, 0.0, _W4, _H), ZoneSpec(0.0, -0.1934, _W4, _H),
+    ZoneSpec(-0.1884, 0.1934, _W5, _H), ZoneSpec(-0.1884, 0.0, _W5, _H), ZoneSpec(-0.1884, -0.1934, _W5, _H),
+)
+
+#: The project's single 10°-diagonal detection zone (custom SPAD map, [G]).
+DETECTION_ZONE = ZoneSpec(0.0, 0.0, np.deg2rad(10 / np.sqrt(2)), np.deg2rad(10 / np.sqrt(2)))
+
+
+def zone_rays(zone: ZoneSpec, n_side: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Stratified, jittered rays over a zone, each weighted by its stratum's solid angle.
+
+    The strata are an ``n_side × n_side`` grid on the tangent plane; each carries its exact
+    solid angle, so the weights sum to :func:`solid_angle` and the estimate is uniform
+    in solid angle (strata differ in Ω by < 1 % over a 12° zone).
+
+    Returns
+    -------
+    dirs:
+        ``(n_side², 3)`` unit directions in the sensor frame.
+    domega:
+        ``(n_side²,)`` solid angle per ray, sr.
+    """
+    if n_side < 1:
+        raise ValueError(f"n_side must be ≥ 1, got {n_side}")
+    u0, u1, v0, v1 = zone.bounds_tan()
+    ue = np.linspace(u0, u1, n_side + 1)
+    ve = np.linspace(v0, v1, n_side + 1)
+    U0, V0 = np.meshgrid(ue[:-1], ve[:-1], indexing="ij")
+    U1, V1 = np.meshgrid(ue[1:], ve[1:], indexing="ij")
+    domega = (_omega_corner(U1, V1) - _omega_corner(U0, V1) - _omega_corner(U1, V0)
+              + _omega_corner(U0, V0)).ravel()
+    ju, jv = rng.random((2, n_side * n_side))
+    u = U0.ravel() + ju * (U1 - U0).ravel()
+    v = V0.ravel() + jv * (V1 - V0).ravel()
+    dirs = np.stack([u, v, np.ones_like(u)], axis=-1)
+    dirs /= np.linalg.norm(dirs, axis=-1, keepdims=True)
+    return dirs, domega
