@@ -1,0 +1,300 @@
+// SPDX-License-Identifier: MIT
+// The portable app against the emulated sensor, seen from the host side of the serial link.
+#include <doctest/doctest.h>
+
+#include "app_rig.h"
+
+using tofproto::ErrorCode;
+
+namespace {
+void rampFeed(void*, uint32_t index, uint32_t counts[tmf8820emu::kChannels][tmf8820emu::kBins]) {
+  for (int c = 0; c < tmf8820emu::kChannels; ++c)
+    for (int b = 0; b < tmf8820emu::kBins; ++b)
+      counts[c][b] = (index * 7919u + static_cast<uint32_t>(c) * 100003u + static_cast<uint32_t>(b) * 65599u) & 0xFFFFFFu;
+}
+
+tofproto::HistogramMsg histogram(const Msg& m) {
+  tofproto::HistogramMsg h;
+  REQUIRE(tofproto::decodeHistogram(m.payload.data(), m.payload.size(), &h) == tofproto::DecodeFailure::OK);
+  return h;
+}
+tofproto::NackMsg nack(const Msg& m) {
+  tofproto::NackMsg n;
+  REQUIRE(tofproto::decodeNack(m.payload.data(), m.payload.size(), &n) == tofproto::DecodeFailure::OK);
+  return n;
+}
+tofproto::ErrorMsg error(const Msg& m) {
+  tofproto::ErrorMsg e;
+  REQUIRE(tofproto::decodeError(m.payload.data(), m.payload.size(), &e) == tofproto::DecodeFailure::OK);
+  return e;
+}
+}  // namespace
+
+TEST_CASE("boot sends HELLO with boot counter, versions and image identity") {
+  AppRig rig;
+  rig.boot();
+  auto hellos = only(rig.take(), tofproto::kMsgHello);
+  REQUIRE(hellos.size() == 1);
+  tofproto::HelloMsg h;
+  REQUIRE(tofproto::decodeHello(hellos[0].payload.data(), hellos[0].payload.size(), &h) == tofproto::DecodeFailure::OK);
+  CHECK(h.boot_counter == 1);
+  CHECK(h.schema_hash == tofproto::kSchemaHash);
+  CHECK(h.sensor_bootloader_version == 0x29);
+  CHECK(h.sensor_app_version[0] == 0x03);
+  CHECK(h.sensor_app_version[1] == 0x20);
+  CHECK(h.sensor_serial == 0x00C0FFEE);
+  CHECK(h.image_size == 2600);
+  CHECK(h.image_crc == tofproto::crc32(rig.image_bytes.data(), rig.image_bytes.size()));
+  CHECK(rig.app->sensorReady());
+  CHECK(rig.emu.activeRange() == 0x6E);
+  // A board reset (new app, same EEPROM, sensor still powered): counter +1, warm sensor.
+  rig.boot();
+  hellos = only(rig.take(), tofproto::kMsgHello);
+  REQUIRE(hellos.size() == 1);
+  REQUIRE(tofproto::decodeHello(hellos[0].payload.data(), hellos[0].payload.size(), &h) == tofproto::DecodeFailure::OK);
+  CHECK(h.boot_counter == 2);
+  CHECK(rig.app->driver().counters().downloads == 0);
+}
+
+TEST_CASE("PING and GET_INFO are answered, ACK echoes id and seq") {
+  AppRig rig;
+  rig.boot();
+  rig.take();
+  rig.simple(tofproto::kMsgPing);
+  auto msgs = rig.take();
+  REQUIRE(msgs.size() == 1);
+  CHECK(msgs[0].id == tofproto::kMsgAck);
+  CHECK(msgs[0].payload[0] == tofproto::kMsgPing);
+  CHECK(msgs[0].payload[1] == 0);
+  rig.simple(tofproto::kMsgGetInfo);
+  msgs = rig.take();
+  REQUIRE(msgs.size() == 2);
+  CHECK(msgs[0].id == tofproto::kMsgHello);
+  CHECK(msgs[1].id == tofproto::kMsgAck);
+  CHECK(msgs[1].payload[1] == 1);
+}
+
+TEST_CASE("default configuration streams bins 1-80 of the centre zone with exact counts") {
+  AppRig rig;
+  rig.emu.setHistogramCallback(rampFeed, nullptr);
+  rig.boot();
+  rig.take();
+  rig.start(2);
+  CHECK(only(rig.take(), tofproto::kMsgAck).size() == 1);
+  for (uint32_t f = 0; f < 2; ++f) {
+    rig.app->poll();
+    auto msgs = rig.take();
+    auto hists = only(msgs, tofproto::kMsgHistogram);
+    REQUIRE(hists.size() == 1);
+    REQUIRE(only(msgs, tofproto::kMsgResult).size() == 1);
+    const tofproto::HistogramMsg h = histogram(hists[0]);
+    CHECK(h.channel == 5);
+    CHECK(h.first_bin == 1);
+    CHECK(h.bin_count == 80);
+    CHECK(h.frame_seq == f);
+    CHECK(h.t_end_us > h.t_start_us);
+    uint32_t fed[tmf8820emu::kChannels][tmf8820emu::kBins];
+    rig.emu.histogramFor(f, fed);
+    for (int i = 0; i < 80; ++i) REQUIRE(h.counts[i] == fed[5][1 + i]);
+  }
+  CHECK_FALSE(rig.app->measuring());  // frame_count reached
+  CHECK_FALSE(rig.emu.measuring());
+}
+
+TEST_CASE("CONFIGURE: trimming and channel mask, and a request too big for the plane buffer") {
+  AppRig rig;
+  rig.emu.setHistogramCallback(rampFeed, nullptr);
+  rig.boot();
+  rig.take();
+  tofproto::ConfigureMsg m = tofproto::makeConfigure();
+  m.first_bin = 0;
+  m.last_bin = 127;
+  m.channel_mask = 0x3FF;  // 10 x 128 x 2 = 2560 B > plane buffer
+  rig.configure(m);
+  auto msgs = rig.take();
+  auto nacks = only(msgs, tofproto::kMsgNack);
+  REQUIRE(nacks.size() == 1);
+  CHECK(nack(nacks[0]).reason == ErrorCode::BAD_CONFIG_VALUE);
+  CHECK(nack(nacks[0]).detail == 7);
+  CHECK(only(msgs, tofproto::kMsgLog).size() == 1);
+  m.first_bin = 10;
+  m.last_bin = 29;
+  m.channel_mask = (1u << 0) | (1u << 3) | (1u << 9);
+  m.kilo_iterations = 100;
+  m.i2c_khz = 1000;
+  rig.configure(m);
+  CHECK(only(rig.take(), tofproto::kMsgAck).size() == 1);
+  CHECK(rig.emu.kiloIterations() == 100);
+  CHECK(rig.speed.khz == 1000);
+  rig.start(1);
+  rig.app->poll();
+  auto hists = only(rig.take(), tofproto::kMsgHistogram);
+  REQUIRE(hists.size() == 3);
+  uint32_t fed[tmf8820emu::kChannels][tmf8820emu::kBins];
+  rig.emu.histogramFor(0, fed);
+  const int want[] = {0, 3, 9};
+  for (size_t k = 0; k < 3; ++k) {
+    const tofproto::HistogramMsg h = histogram(hists[k]);
+    CHECK(h.channel == want[k]);
+    CHECK(h.first_bin == 10);
+    REQUIRE(h.bin_count == 20);
+    for (int i = 0; i < 20; ++i) CHECK(h.counts[i] == fed[want[k]][10 + i]);
+  }
+}
+
+TEST_CASE("CONFIGURE outside the limits is refused with the field index") {
+  AppRig rig;
+  rig.boot();
+  rig.take();
+  tofproto::ConfigureMsg m = tofproto::makeConfigure();
+  m.period_ms = 0;
+  rig.configure(m);
+  auto n = only(rig.take(), tofproto::kMsgNack);
+  REQUIRE(n.size() == 1);
+  CHECK(nack(n[0]).detail == 1);
+  m = tofproto::makeConfigure();
+  m.first_bin = 50;
+  m.last_bin = 40;
+  rig.configure(m);
+  n = only(rig.take(), tofproto::kMsgNack);
+  REQUIRE(n.size() == 1);
+  CHECK(nack(n[0]).detail == 6);
+  CHECK(rig.app->config().first_bin == 1);  // unchanged
+}
+
+TEST_CASE("an I2C NACK during a measurement gives an ERROR frame, then streaming resumes") {
+  AppRig rig;
+  rig.boot();
+  rig.take();
+  rig.start(0);
+  rig.take();
+  rig.app->poll();
+  CHECK(only(rig.take(), tofproto::kMsgHistogram).size() == 1);
+  rig.emu.nackNext(1, 20);
+  rig.app->poll();
+  auto errors = only(rig.take(), tofproto::kMsgError);
+  REQUIRE(errors.size() == 1);
+  CHECK(error(errors[0]).code == ErrorCode::I2C_NACK);
+  CHECK(error(errors[0]).detail != 0);  // the register that was not acknowledged
+  CHECK_FALSE(rig.app->sensorReady());
+  rig.app->poll();  // recovery
+  CHECK(rig.app->sensorReady());
+  rig.app->poll();
+  auto msgs = rig.take();
+  CHECK(only(msgs, tofproto::kMsgHistogram).size() == 1);
+  CHECK(only(msgs, tofproto::kMsgResult).size() == 1);
+  CHECK(rig.app->counters().sensor_errors == 1);
+}
+
+TEST_CASE("an I2C timeout gives an ERROR frame and recovers") {
+  AppRig rig;
+  rig.boot();
+  rig.take();
+  rig.start(0);
+  rig.take();
+  rig.bus.failNext(tmf8820::I2cStatus::kTimeout, 1, 5);
+  rig.app->poll();
+  auto errors = only(rig.take(), tofproto::kMsgError);
+  REQUIRE(errors.size() == 1);
+  CHECK(error(errors[0]).code == ErrorCode::I2C_TIMEOUT);
+  rig.app->poll();
+  rig.app->poll();
+  CHECK(only(rig.take(), tofproto::kMsgHistogram).size() == 1);
+}
+
+TEST_CASE("a stuck sensor gives an ERROR frame; recovery keeps trying until it answers") {
+  AppRig rig;
+  rig.boot();
+  rig.take();
+  rig.start(0);
+  rig.take();
+  rig.emu.setStuck(true);
+  rig.app->poll();
+  auto errors = only(rig.take(), tofproto::kMsgError);
+  REQUIRE(errors.size() == 1);
+  CHECK(error(errors[0]).code == ErrorCode::COMMAND_TIMEOUT);
+  CHECK(error(errors[0]).detail == (0x10000u | 0x08u));
+  rig.emu.setStuck(false);
+  rig.emu.powerOff();  // sensor gone for a while
+  rig.app->poll();
+  errors = only(rig.take(), tofproto::kMsgError);
+  REQUIRE(errors.size() == 1);
+  CHECK(error(errors[0]).code == ErrorCode::I2C_NACK);
+  rig.app->poll();  // too soon for another attempt: nothing
+  CHECK(rig.take().empty());
+  rig.emu.powerOn();  // back, cold: image must be downloaded again
+  rig.clock.advanceUs(tofapp::kRecoveryIntervalUs);
+  rig.app->poll();
+  CHECK(rig.app->sensorReady());
+  CHECK(only(rig.take(), tofproto::kMsgLog).size() == 1);  // "sensor recovered"
+  rig.app->poll();
+  CHECK(only(rig.take(), tofproto::kMsgHistogram).size() == 1);
+}
+
+TEST_CASE("no sensor at boot: HELLO still goes out, START is refused, the sensor is picked up later") {
+  AppRig rig;
+  rig.emu.powerOff();
+  rig.boot();
+  auto msgs = rig.take();
+  REQUIRE(only(msgs, tofproto::kMsgHello).size() == 1);
+  REQUIRE(only(msgs, tofproto::kMsgError).size() == 1);
+  rig.start(0);
+  auto n = only(rig.take(), tofproto::kMsgNack);
+  REQUIRE(n.size() == 1);
+  CHECK(nack(n[0]).reason == ErrorCode::NOT_CONFIGURED);
+  rig.emu.powerOn();
+  rig.clock.advanceUs(tofapp::kRecoveryIntervalUs);
+  rig.app->poll();
+  CHECK(rig.app->sensorReady());
+}
+
+TEST_CASE("factory calibration runs once, is stored, and is restored after a sensor power cycle") {
+  AppRig rig;
+  rig.boot();
+  CHECK(only(rig.take(), tofproto::kMsgLog).size() == 1);  // one-time calibration warning
+  REQUIRE(rig.emu.hasCalibration());
+  std::vector<uint8_t> cal(rig.emu.calibration(), rig.emu.calibration() + 188);
+  rig.emu.powerOff();
+  rig.emu.powerOn();
+  rig.boot();
+  CHECK(only(rig.take(), tofproto::kMsgLog).empty());  // restored, not re-run
+  REQUIRE(rig.emu.hasCalibration());
+  CHECK(std::vector<uint8_t>(rig.emu.calibration(), rig.emu.calibration() + 188) == cal);
+  CHECK(rig.emu.kiloIterations() == 4000);
+  CHECK(rig.emu.histDump() == 1);  // back to measuring settings after calibrating
+}
+
+TEST_CASE("RESET_SENSOR downloads the image again; GET_STATUS reports counters") {
+  AppRig rig;
+  rig.boot();
+  rig.take();
+  rig.simple(tofproto::kMsgResetSensor);
+  CHECK(only(rig.take(), tofproto::kMsgAck).size() == 1);
+  CHECK(rig.app->driver().counters().downloads == 2);
+  const uint8_t garbage[] = {0x07, 0x81, 0x01, 0x03, 0x04, 0x05, 0x06, 0x00};  // bad CRC
+  rig.app->feed(garbage, sizeof(garbage));
+  rig.simple(tofproto::kMsgGetStatus);
+  auto st = only(rig.take(), tofproto::kMsgStatus);
+  REQUIRE(st.size() == 1);
+  tofproto::StatusMsg s;
+  REQUIRE(tofproto::decodeStatus(st[0].payload.data(), st[0].payload.size(), &s) == tofproto::DecodeFailure::OK);
+  CHECK(s.rx_bad_crc == 1);
+  CHECK(s.frames_sent >= 2);
+}
+
+TEST_CASE("device timestamps: capture windows are ordered and do not overlap") {
+  AppRig rig;
+  rig.boot();
+  rig.take();
+  rig.start(3);
+  uint32_t last_end = 0;
+  for (int f = 0; f < 3; ++f) {
+    rig.app->poll();
+    auto hists = only(rig.take(), tofproto::kMsgHistogram);
+    REQUIRE(hists.size() == 1);
+    const tofproto::HistogramMsg h = histogram(hists[0]);
+    CHECK(h.t_start_us >= last_end);
+    CHECK(h.t_end_us > h.t_start_us);
+    last_end = h.t_end_us;
+  }
+}
