@@ -12,7 +12,8 @@
 #   include Arduino.h, and tests/firmware/doctest_main.cpp unless the suite brings its own doctest
 #   main (DOCTEST_CONFIG_IMPLEMENT in one of its files).
 # - A non-test .cpp in a suite directory that defines `int main(` is a helper program, built into
-#   build/tests-firmware/bin/<name> with the same library sources (e.g. protocol/echo_device.cpp).
+#   build/tests-firmware/bin/<name> (e.g. protocol/echo_device.cpp). It links the sources of the
+#   firmware/lib folders named on a line `// program-libs: a b` in it, else all library sources.
 # - One object file per source under build/tests-firmware/obj/, with header dependencies.
 
 ROOT := $(abspath $(CURDIR)/../..)
@@ -64,8 +65,10 @@ endef
 $(foreach s,$(SUITES),$(eval $(call SUITE_RULES,$(s))))
 
 # $(1) = program source
+program_libs = $(strip $(shell sed -n 's|^// program-libs:||p' $(1)))
+program_lib_obj = $(if $(program_libs),$(filter $(addprefix $(OBJ)/firmware/lib/,$(addsuffix /%,$(program_libs))),$(LIB_OBJ)),$(LIB_OBJ))
 define PROGRAM_RULES
-$(BIN)/$(basename $(notdir $(1))): $(patsubst $(ROOT)/%.cpp,$(OBJ)/%.o,$(1)) $(LIB_OBJ)
+$(BIN)/$(basename $(notdir $(1))): $(patsubst $(ROOT)/%.cpp,$(OBJ)/%.o,$(1)) $(call program_lib_obj,$(1))
 	@mkdir -p $$(@D)
 	$$(CXX) $$^ $(LDFLAGS) -o $$@
 endef

@@ -3,6 +3,7 @@
 // (in tests: the master side of a pseudo-terminal), decodes each with the C++ FrameDecoder and
 // the generated decode*(), encodes it again with the generated encode*() and the streaming
 // FrameEncoder, and writes it to stdout. Exits at end of input; prints its counters to stderr.
+// program-libs: tofproto
 #include <errno.h>
 #include <stdio.h>
 #include <unistd.h>
