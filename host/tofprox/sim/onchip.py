@@ -7,13 +7,15 @@ the chip reports the closest *strong* peaks only. Steps, per histogram:
 1. DC = median of bins 0..9 (before the crosstalk peak); signal = counts − DC;
    σ = √counts.
 2. The crosstalk region (bins < b(0) + ``xtalk_exclusion_bins``) is ignored.
-3. Candidate peaks: local maxima with signal/σ ≥ ``min_snr``.
-4. Only peaks whose signal is ≥ ``relative_threshold`` × the strongest peak are kept, so a
-   weak return behind the robot's big return (further attenuated by pile-up) is not
-   reported — the blind spot the paper demonstrates.
-5. The first two kept peaks in range order, at least ``min_separation_bins`` apart, become
-   object 1 and object 2: distance from the parabolic sub-bin peak through b(r)
-   (mm, 0 = none) and confidence = min(255, round(SNR)).
+3. Candidate peaks: local maxima with signal/σ ≥ ``min_snr`` and signal ≥
+   ``relative_threshold`` × the strongest local maximum.
+4. Object 1 = the closest candidate; object 2 = the strongest other candidate at least
+   ``min_separation_bins`` away. So the chip reports "closest and strongest": with the arm
+   surface near the sensor and the wrist as the big return, an object in between (or
+   behind the wrist return, further attenuated by pile-up) is not reported unless it is
+   the strongest return — the blind spot the paper demonstrates.
+5. Distances from the parabolic sub-bin peak through b(r) (mm, 0 = none), objects sorted by
+   distance; confidence = min(255, round(SNR)).
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ class OnchipParams:
 
     xtalk_exclusion_bins: float = 2.5
     min_snr: float = 8.0
-    relative_threshold: float = 0.2
+    relative_threshold: float = 0.05
     min_separation_bins: int = 4
 
 
@@ -49,12 +51,11 @@ def _one(h: np.ndarray, p: OnchipParams) -> tuple[list[int], list[int]]:
         return [0, 0], [0, 0]
     strongest = sig[peaks].max()
     peaks = peaks[sig[peaks] >= p.relative_threshold * strongest]
-    chosen: list[int] = []
-    for k in peaks:
-        if not chosen or k - chosen[-1] >= p.min_separation_bins:
-            chosen.append(int(k))
-        if len(chosen) == 2:
-            break
+    chosen = [int(peaks[0])]
+    others = [int(k) for k in peaks[1:] if abs(int(k) - chosen[0]) >= p.min_separation_bins]
+    if others:
+        chosen.append(max(others, key=lambda k: sig[k]))
+    chosen.sort()
     dist, conf = [0, 0], [0, 0]
     for slot, k in enumerate(chosen):
         a, b, c = np.log(np.maximum(h[k - 1:k + 2] - dc, 1.0))

@@ -74,13 +74,22 @@ class SimScene:
         Poses cast per vectorised batch (memory ≈ chunk × rays × 200 B).
     nlos_gain:
         Weight of three-bounce paths when a render asks for ``three_bounce=True`` [G].
+    leak:
+        Fraction of the whole 3x3 field's signal (sum of the nine map-1 zones) that leaks
+        into every zone channel: lens flare / SPAD crosstalk. 0.0098 is the
+        ``crosstalk_scale`` fitted by the UW 2023 renderer (sensor-model.md §8) [F value,
+        G mechanism]. It carries the strong near-range return of the arm surface seen by the
+        lower zones into the narrow detection zone.
+    leak_n_side:
+        Rays per map-1 zone (squared) for the leak term.
     cache_size:
         Transients kept (per pose, channel set and object set).
     """
 
     def __init__(self, world: SimWorld, zones="paper", n_side: int = 32, ray_seed: int = 0,
                  radiometry: Radiometry = Radiometry(), electronics: ElectronicsParams = ElectronicsParams(),
-                 chunk: int = 64, cache_size: int = 50_000, nlos_gain: float = 0.5) -> None:
+                 chunk: int = 64, cache_size: int = 50_000, nlos_gain: float = 0.5,
+                 leak: float = 0.0098, leak_n_side: int = 8) -> None:
         self.world = world
         self.zones = zone_layout(zones) if isinstance(zones, str) else dict(zones)
         self.n_side = int(n_side)
@@ -89,6 +98,10 @@ class SimScene:
         self.electronics = electronics
         self.chunk = int(chunk)
         self.nlos_gain = float(nlos_gain)
+        self.leak = float(leak)
+        self.leak_n_side = int(leak_n_side)
+        if self.leak < 0:
+            raise ValueError(f"leak must be ≥ 0, got {leak}")
         self._rays: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._cache: OrderedDict = OrderedDict()
         self._cache_size = int(cache_size)
@@ -103,8 +116,15 @@ class SimScene:
             self._rays[channel] = zone_rays(self.zones[channel], self.n_side, rng)
         return self._rays[channel]
 
+    def _uses_leak(self, channels: Sequence[int]) -> bool:
+        return self.leak > 0 and any(int(c) != 0 for c in channels)
+
     def ray_set(self, channels: Sequence[int]) -> RaySet:
-        """Rays of the zone channels in ``channels`` (channel 0 has none)."""
+        """Rays of the zone channels in ``channels`` (channel 0 has none).
+
+        With leakage on, nine extra slots (after the requested ones) hold the map-1 zones
+        at ``leak_n_side``² rays each.
+        """
         dirs, dom, slot = [], [], []
         for k, ch in enumerate(channels):
             if ch == 0:
@@ -113,9 +133,31 @@ class SimScene:
             dirs.append(d)
             dom.append(w)
             slot.append(np.full(len(w), k))
+        n_slots = len(channels)
+        if self._uses_leak(channels):
+            for z, zone in enumerate(MAP1_ZONES):
+                d, w = zone_rays(zone, self.leak_n_side, np.random.default_rng([self.ray_seed, 100 + z]))
+                dirs.append(d)
+                dom.append(w)
+                slot.append(np.full(len(w), n_slots))
+                n_slots += 1
         if not dirs:
-            return RaySet(np.zeros((0, 3)), np.zeros(0), np.zeros(0, int), len(channels))
-        return RaySet(np.concatenate(dirs), np.concatenate(dom), np.concatenate(slot), len(channels))
+            return RaySet(np.zeros((0, 3)), np.zeros(0), np.zeros(0, int), n_slots)
+        return RaySet(np.concatenate(dirs), np.concatenate(dom), np.concatenate(slot), n_slots)
+
+    def _cast(self, parts, poses, n, rays, radiometry, channels):
+        """Cast, then fold the leak slots into the zone channels."""
+        tr, aw = cast_transients(parts, poses, n, rays, radiometry)
+        c = len(channels)
+        if rays.n_slots > c:
+            zone = np.array([int(ch) != 0 for ch in channels])
+            tr_leak = tr[:, c:].sum(axis=1)
+            aw_leak = aw[:, c:].sum(axis=1)
+            tr = tr[:, :c]
+            aw = aw[:, :c]
+            tr[:, zone] += self.leak * tr_leak[:, None]
+            aw[:, zone] += self.leak * aw_leak[:, None]
+        return tr, aw
 
     # ------------------------------------------------------------- geometry
     def sensor_poses(self, q_batch: np.ndarray) -> np.ndarray:
@@ -155,7 +197,7 @@ class SimScene:
         channels = tuple(int(c) for c in channels)
         objs = self.world.objects if objects is None else tuple(objects)
         base_key = (channels, _objects_key(objs), self.world.version if objects is None else -1,
-                    self.n_side, self.ray_seed, bool(three_bounce))
+                    self.n_side, self.ray_seed, bool(three_bounce), self.leak, self.leak_n_side)
         n = len(q_batch)
         out = np.zeros((n, len(channels), N_BINS * FINE), dtype=np.float64)
         amb = np.zeros((n, len(channels)))
@@ -175,7 +217,7 @@ class SimScene:
             for start in range(0, len(todo), self.chunk):
                 idx = np.array(todo[start:start + self.chunk])
                 poses = self._part_poses(parts, q_batch[idx])
-                tr, aw = cast_transients(parts, poses, len(idx), rays, self._radiometry(three_bounce))
+                tr, aw = self._cast(parts, poses, len(idx), rays, self._radiometry(three_bounce), channels)
                 out[idx], amb[idx] = tr, aw
                 for j, i in enumerate(idx):
                     self._cache[keys[i]] = (tr[j].astype(np.float32), aw[j])
@@ -265,7 +307,7 @@ class SimScene:
                            for k, p in enumerate(template)]
                 parts = base + stacked
                 poses = self._part_poses(parts, q_batch[idx])
-                tr[idx], aw[idx] = cast_transients(parts, poses, len(idx), rays, radiometry)
+                tr[idx], aw[idx] = self._cast(parts, poses, len(idx), rays, radiometry, channels)
         return self._counts(tr, aw, channels, power, ambient, kilo_iterations)
 
     @staticmethod
