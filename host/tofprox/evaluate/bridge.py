@@ -22,35 +22,28 @@ __all__ = ["SimBackend", "build_model", "save_model", "load_model", "calibrate",
 class SimBackend:
     """Renders captures of the simulated UR5 + TMF8820 (tofprox.sim) for the evaluation.
 
-    One :class:`tofprox.sim.scene.SimScene` per (finish, three-bounce) pair; the power-up state
+    One :class:`tofprox.sim.SimScene` per arm finish (three-bounce is chosen per render); the power-up state
     of power-up ``k`` is drawn from the run's stream ``("power", k)``, so every data set rendered
     "on power-up k" sees the same gain, time shift and crosstalk.
     """
 
     def __init__(self, cfg: EvalConfig) -> None:
         self.cfg = cfg
-        self._scenes: dict[tuple[str, bool], Any] = {}
+        self._scenes: dict[str, Any] = {}
 
-    def _scene(self, finish: str, three_bounce: bool) -> Any:
-        from tofprox.sim.renderer import Radiometry
-        from tofprox.sim.robot_model import SensorMount
-        from tofprox.sim.scene import SimScene
-        from tofprox.sim.world import SimWorld
+    def _scene(self, finish: str) -> Any:
+        from tofprox.sim import SimScene, SimWorld
 
-        key = (finish, three_bounce)
-        if key not in self._scenes:
+        if finish not in self._scenes:
             sc = self.cfg["scene"]
-            mount = SensorMount(x=sc["mount_x_cm"] / 100, height=sc["mount_height_cm"] / 100,
-                                tilt_deg=sc["mount_tilt_deg"])
-            world = SimWorld(q0=np.asarray(self.cfg.home_rad()), mount=mount, finish=finish)
-            gain = float(sc["nlos_gain"]) if three_bounce else 0.0
-            self._scenes[key] = SimScene(world, n_side=sc["n_side"],
-                                         radiometry=Radiometry(nlos_gain=gain))
-        return self._scenes[key]
+            world = SimWorld(q0=np.asarray(self.cfg.home_rad()), finish=finish)
+            self._scenes[finish] = SimScene(world, n_side=sc["n_side"],
+                                            nlos_gain=float(sc["nlos_gain"]))
+        return self._scenes[finish]
 
     def power_state(self, power_up: int) -> Any:
         """The sensor's state on power-up ``power_up`` (gain, time shift, crosstalk scale)."""
-        from tofprox.sim.electronics import PowerState
+        from tofprox.sim import PowerState
 
         return PowerState.draw(stream_rng(self.cfg.seed, "power", power_up))
 
@@ -67,12 +60,9 @@ class SimBackend:
             object); ``onchip_m`` ``(N, 2)`` the on-chip stand-in's two distances of the first
             frame, m (NaN where it reports none).
         """
-        from tofprox.sim.electronics import sample_counts
-        from tofprox.sim.objects import place_on_link
-        from tofprox.sim.onchip import onchip_distances
-        from tofprox.sim.scenarios import paper_object
+        from tofprox.sim import onchip_distances, paper_object, place_on_link, sample_counts
 
-        scene = self._scene(finish, three_bounce)
+        scene = self._scene(finish)
         power = self.power_state(power_up)
         n = len(q)
         truth = np.full(n, np.nan)
@@ -80,15 +70,18 @@ class SimBackend:
         mean = np.zeros((n, 128))
         empty = np.flatnonzero(~has)
         if empty.size:
-            mean[empty] = scene.render_mean(q[empty], objects=(), power=power,
-                                            ambient=lighting)[:, 0]
-        for i in np.flatnonzero(has):
-            placed, gt = place_on_link(paper_object(str(scen.kind[i])),
-                                       float(scen.distance_m[i]), float(scen.proximity_m[i]),
-                                       mount=scene.world.mount)
-            truth[i] = gt
-            mean[i] = scene.render_mean(q[i:i + 1], objects=(placed,), power=power,
-                                        ambient=lighting)[0, 0]
+            mean[empty] = scene.render_mean(q[empty], objects=(), power=power, ambient=lighting,
+                                            three_bounce=three_bounce)[:, 0]
+        rows = np.flatnonzero(has)
+        if rows.size:
+            placed = []
+            for i in rows:
+                obj, gt = place_on_link(paper_object(str(scen.kind[i])), float(scen.distance_m[i]),
+                                        float(scen.proximity_m[i]), mount=scene.world.mount)
+                placed.append(obj)
+                truth[i] = gt
+            mean[rows] = scene.render_mean_rows(q[rows], placed, power=power, ambient=lighting,
+                                                three_bounce=three_bounce)[:, 0]
         counts = sample_counts(mean, rng, n_frames)
         mm, _ = onchip_distances(counts[:, 0])
         onchip = np.where(mm > 0, mm / 1000.0, np.nan)

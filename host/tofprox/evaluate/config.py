@@ -76,11 +76,6 @@ FULL: dict[str, Any] = {
         "nlos_gain": 0.5,
         # Rays per zone = n_side² (sensor-model default 32).
         "n_side": 32,
-        # Sensor mount on the forearm (tofprox.sim SensorMount): position along the link,
-        # height of the optical centre above the tube, boresight tilt away from the tube.
-        "mount_x_cm": -7.0,
-        "mount_height_cm": 1.2,
-        "mount_tilt_deg": 4.0,
     },
     "reference": {
         # q4 in [-pi, -pi/12], q5 in [-5pi/6, 5pi/12], q6 in [-pi/2, 5pi/12], step pi/12.
@@ -219,9 +214,6 @@ def _validate(cfg: dict[str, Any]) -> None:
     _choice(scene["finish"], ("taped", "bare"), "scene.finish")
     _num(scene, "nlos_gain", "scene", 0, 10)
     _num(scene, "n_side", "scene", 2, 128, integer=True)
-    _num(scene, "mount_x_cm", "scene", -39.2, 0)
-    _num(scene, "mount_height_cm", "scene", 0, 20)
-    _num(scene, "mount_tilt_deg", "scene", -45, 45)
     ref = cfg["reference"]
     joints = _num_list(ref, "joints", "reference", None, 0, 5, integer=True)
     n = len(joints)
