@@ -61,7 +61,7 @@ def open_sensor(spec: str, *, world=None, clock=None, seed: int = 0, timeout_s: 
 
 def open_backends(robot_spec: str | None, sensor_spec: str | None, *, envelope=None,
                   seed: int = 0, connect_timeout_s: float = 5.0, control: bool = True,
-                  world_kwargs: dict | None = None) -> Backends:
+                  world_kwargs: dict | None = None, power_cycles: int = 0) -> Backends:
     """Open the requested backends.
 
     Parameters
@@ -76,6 +76,9 @@ def open_backends(robot_spec: str | None, sensor_spec: str | None, *, envelope=N
         Simulator noise seed.
     world_kwargs:
         Extra :class:`tofprox.sim.SimWorld` arguments (sim only).
+    power_cycles:
+        Power-cycle the simulated sensor this many times after opening (sim only): a device
+        whose boot counter (and histogram bias) differs from a previous run's.
     """
     robot_sim = robot_spec is not None and parse_robot_spec(robot_spec)[0] == "sim"
     sensor_sim = sensor_spec == "sim"
@@ -93,6 +96,8 @@ def open_backends(robot_spec: str | None, sensor_spec: str | None, *, envelope=N
             out.robot = open_robot("sim", envelope, world=world, clock=clock)
         if sensor_sim:
             out.sensor = open_sensor("sim", world=world, clock=clock, seed=seed)
+            for _ in range(int(power_cycles)):
+                out.sensor.power_cycle()
         return out
     out = Backends(clock=MonotonicClock())
     try:

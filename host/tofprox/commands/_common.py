@@ -20,7 +20,7 @@ from tofprox.interfaces import SensorConfig
 
 __all__ = ["add_config_arg", "load_config", "Settings", "sensor_config", "envelope_from",
            "grid_from", "sweep_settings_from", "eprint", "model_sensor_config",
-           "model_channel", "detection_params"]
+           "model_channel", "detection_params", "sim_options"]
 
 
 def eprint(*args: object) -> None:
@@ -195,3 +195,9 @@ def detection_params(settings: Settings):
                                   for k, v in overrides.items()})
     except TypeError as exc:
         raise ConfigError(f"config: bad [detection] setting: {exc}") from exc
+
+
+def sim_options(settings: Settings) -> dict:
+    """Simulator options for :func:`tofprox.backends.open_backends` from flags / ``[sim]``."""
+    return {"seed": int(settings.get("sim.seed", 0, flag="seed")),
+            "power_cycles": int(settings.get("sim.power_cycles", 0))}

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from tofprox.commands._common import (Settings, add_config_arg, envelope_from, eprint,
+from tofprox.commands._common import (Settings, add_config_arg, envelope_from, eprint, sim_options,
                                       load_config, model_channel, model_sensor_config)
 
 __all__ = ["register", "calibrate_with", "calibration_path", "find_calibration"]
@@ -105,7 +105,7 @@ def run(args: argparse.Namespace) -> int:
     channel = model_channel(model, s)
     with open_backends(s.get("robot.spec", flag="robot", required=True),
                        s.get("sensor.spec", flag="sensor", required=True), envelope=envelope,
-                       seed=int(s.get("sim.seed", 0, flag="seed"))) as b:
+                       **sim_options(s)) as b:
         b.sensor.configure(model_sensor_config(model, s))
         calib = calibrate_with(model, b.robot, b.sensor, b.clock,
                                settle_s=float(s.get("calibrate.settle_s", 1.0)),

@@ -7,7 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from tofprox.commands._common import (Settings, add_config_arg, detection_params, eprint,
+from tofprox.commands._common import (Settings, add_config_arg, detection_params, eprint, sim_options,
                                       load_config, model_channel, model_sensor_config)
 
 __all__ = ["register", "add_detection_args", "make_detector"]
@@ -66,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
     robot_spec = s.get("robot.spec", flag="robot", required=True)
     sensor_spec = s.get("sensor.spec", flag="sensor", required=True)
     explicit = s.get("live.calibration", flag="calibration")
-    with open_backends(robot_spec, sensor_spec, seed=int(s.get("sim.seed", 0, flag="seed")),
+    with open_backends(robot_spec, sensor_spec, **sim_options(s),
                        control=False) as b:
         info = b.sensor.hello()
         calib = find_calibration(model_path, info.boot_counter, explicit)

@@ -9,7 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from tofprox.commands._common import Settings, add_config_arg, eprint, load_config, sensor_config
+from tofprox.commands._common import (Settings, add_config_arg, eprint, load_config, sensor_config,
+                                      sim_options)
 
 __all__ = ["register"]
 
@@ -42,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
     spec = s.get("sensor.spec", flag="port", required=True)
     robot_spec = s.get("robot.spec", flag="robot") if args.robot or args.record else None
     cfg = sensor_config(s)
-    with open_backends(robot_spec, spec, seed=int(s.get("sim.seed", 0, flag="seed")),
+    with open_backends(robot_spec, spec, **sim_options(s),
                        control=False) as b:
         info = b.sensor.hello()
         b.sensor.configure(cfg)

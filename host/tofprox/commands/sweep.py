@@ -10,7 +10,8 @@ import time
 from pathlib import Path
 
 from tofprox.commands._common import (Settings, add_config_arg, envelope_from, eprint, grid_from,
-                                      load_config, sensor_config, sweep_settings_from)
+                                      load_config, sensor_config, sim_options,
+                                      sweep_settings_from)
 from tofprox.errors import ConfigError
 
 __all__ = ["register", "run_from_settings"]
@@ -86,7 +87,7 @@ def run_from_settings(s: Settings) -> int:
         raise ConfigError(f"--resume: {out} does not exist", "start the sweep without --resume")
     cfg = sensor_config(s)
     with open_backends(robot_spec, sensor_spec, envelope=envelope,
-                       seed=int(s.get("sim.seed", 0, flag="seed")),
+                       **sim_options(s),
                        connect_timeout_s=float(s.get("robot.connect_timeout_s", 5.0))) as b:
         info = b.sensor.hello()
         b.sensor.configure(cfg)
