@@ -1,0 +1,103 @@
+# SPDX-License-Identifier: MIT
+"""LiveProcessor: records, refusals, and the RTDE joint sampler thread (UR test double)."""
+
+import time
+
+import numpy as np
+import pytest
+
+from tofprox.errors import DeviceError, OutOfRangeError
+from tofprox.interfaces import Frame, JointState
+from tofprox.live import JointSampler, LiveProcessor, check_boot_counter, run_live
+
+
+class StubDetection:
+    def __init__(self, d):
+        self.distance_m = d
+        self.segments = [] if d is None else [(20, 26, 23.0, d)]
+        self.out_of_range = False
+
+
+class StubDetector:
+    def __init__(self):
+        self.calls = []
+
+    def detect(self, hist, q):
+        self.calls.append((hist, q))
+        if q[5] > 1.0:
+            raise OutOfRangeError("q6 outside the model's range")
+        return StubDetection(0.123 if hist.sum() > 1000 else None)
+
+
+def frame(seq, t_host, channel=5, boot=3, total=10):
+    counts = np.zeros(80, dtype=np.uint32)
+    counts[10] = total
+    return Frame(sensor=0, channel=channel, sequence=seq, t_start_us=seq * 300_000,
+                 t_end_us=seq * 300_000 + 230_000, host_time_s=t_host, first_bin=1,
+                 counts=counts, boot_counter=boot)
+
+
+def test_records_and_refusals():
+    det = StubDetector()
+    proc = LiveProcessor(det, channel=5, expected_boot=3)
+    for k in range(200):
+        proc.add_joint(JointState(k * 0.008, np.full(6, 0.1)))
+    assert proc.process(frame(0, 0.24, channel=0)) is None  # reference channel: skipped
+    r = proc.process(frame(1, 0.54, total=5000))
+    assert r["distance_m"] == 0.123 and r["segments"][0]["peak_bin"] == 23.0
+    assert r["t"] == pytest.approx(0.54 - 0.115, abs=1e-6)  # offset-only fit: mid-exposure
+    np.testing.assert_allclose(r["q"], 0.1)
+    r = proc.process(frame(10, 5.0))  # mid-exposure ≈ 3.1 s; the joint buffer ends at 1.59 s
+    assert r["q"] is None and "no joint state" in r["error"] and len(det.calls) == 1
+    with pytest.raises(DeviceError, match="power-cycled"):
+        proc.process(frame(3, 1.2, boot=4))
+
+
+def test_out_of_range_flagged_not_detected():
+    proc = LiveProcessor(StubDetector(), channel=5)
+    for k in range(200):
+        proc.add_joint(JointState(k * 0.008, np.full(6, 1.5)))
+    r = proc.process(frame(1, 0.54))
+    assert r["out_of_range"] is True and r["distance_m"] is None and "q6" in r["error"]
+
+
+def test_boot_message_names_fix():
+    with pytest.raises(DeviceError) as exc:
+        check_boot_counter(5, 6, "m.npz")
+    assert "tofprox calibrate --model m.npz" in str(exc.value)
+
+
+class MovingUR:
+    """A UR test double: q6 moves at 0.5 rad/s; joint_state like URRobot's (host-stamped)."""
+
+    def __init__(self):
+        self.t0 = time.monotonic()
+
+    def joint_state(self):
+        t = time.monotonic()
+        q = np.zeros(6)
+        q[5] = 0.5 * (t - self.t0)
+        return JointState(t, q)
+
+
+def test_joint_sampler_feeds_processor_from_a_thread():
+    proc = LiveProcessor(StubDetector(), channel=5)
+    sampler = JointSampler(MovingUR(), proc.add_joint, poll_hz=500).start()
+    time.sleep(0.3)
+    sampler.stop()
+    sampler.check()
+    t, q = proc.joints.samples()
+    assert len(t) > 50 and np.all(np.diff(t) > 0)
+    np.testing.assert_allclose(np.diff(q[:, 5]) / np.diff(t), 0.5, rtol=1e-6)
+
+
+def test_run_live_writes_json_lines(tmp_path):
+    import io
+    import json
+
+    proc = LiveProcessor(StubDetector(), channel=5)
+    for k in range(400):
+        proc.add_joint(JointState(k * 0.008, np.zeros(6)))
+    buf = io.StringIO()
+    n = run_live((frame(k, 0.3 * k + 0.24) for k in range(1, 6)), proc, out=buf, max_frames=3)
+    assert n == 3 and len([json.loads(x) for x in buf.getvalue().splitlines()]) == 3
