@@ -114,3 +114,13 @@ def test_check_names_a_stale_file(tmp_path):
                           capture_output=True, text=True)
     assert proc.returncode == 1
     assert "host/tofprox/protocol/_generated.py differs from the spec" in proc.stderr
+
+
+def test_package_exports_every_generated_name():
+    from tofprox import protocol
+    from tofprox.protocol import _generated
+
+    missing = set(_generated.__all__) - set(protocol.__all__)
+    assert not missing, f"add {sorted(missing)} to host/tofprox/protocol/__init__.py"
+    for name in protocol.__all__:
+        assert hasattr(protocol, name), name

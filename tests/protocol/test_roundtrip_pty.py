@@ -71,10 +71,10 @@ def test_every_message_type_round_trips_through_cpp(echo):
     assert link.decoder.counters.dropped() == 0
 
 
-def test_random_messages_round_trip_in_a_burst(echo):
+def test_random_messages_round_trip_in_windows(echo):
     link = echo.link
     rng = np.random.default_rng(20261214)
-    sent = []
+    sent, got = [], []
     for i in range(60):
         n = int(rng.integers(0, 129))
         h = p.Histogram(sensor=int(rng.integers(0, 4)), channel=int(rng.integers(0, 10)), frame_seq=i,
@@ -84,7 +84,8 @@ def test_random_messages_round_trip_in_a_burst(echo):
         sent.append(link.send(h))
         text = "".join(chr(int(c)) for c in rng.integers(32, 127, size=int(rng.integers(0, 97))))
         sent.append(link.send(p.Log(level=p.LogLevel.INFO, text=text)))
-    got = [link.receive(timeout_s=5.0) for _ in sent]
+        if len(sent) % 20 == 0:  # 20 frames in flight: well inside what a pty buffers
+            got += [link.receive(timeout_s=5.0) for _ in range(20)]
     assert got == sent
     assert link.decoder.counters.dropped() == 0
     assert f"echoed={len(sent)} frames={len(sent)} bad_cobs=0" in echo.finish()

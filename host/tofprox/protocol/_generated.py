@@ -115,9 +115,14 @@ def _u24_bytes(where: str, values: object, n: int | None) -> bytes:
     vals = list(values)  # type: ignore[call-overload]
     if n is not None and len(vals) != n:
         raise ValueError(f"{where} needs exactly {n} values, got {len(vals)}")
-    for k, v in enumerate(vals):
-        _check_int(f"{where}[{k}]", "u24", v)
-    raw = struct.pack(f"<{len(vals)}I", *vals)
+    try:
+        raw = struct.pack(f"<{len(vals)}I", *vals)
+        ok = not vals or max(vals) <= 0xFFFFFF
+    except struct.error:
+        ok = False
+    if not ok or any(isinstance(v, bool) for v in vals):
+        for k, v in enumerate(vals):  # name the first bad value
+            _check_int(f"{where}[{k}]", "u24", v)
     # Drop every 4th (most significant, always zero) byte.
     out = bytearray(3 * len(vals))
     out[0::3] = raw[0::4]
