@@ -152,11 +152,9 @@ class SimScene:
         if rays.n_slots > c:
             zone = np.array([int(ch) != 0 for ch in channels])
             tr_leak = tr[:, c:].sum(axis=1)
-            aw_leak = aw[:, c:].sum(axis=1)
             tr = tr[:, :c]
-            aw = aw[:, :c]
+            aw = aw[:, :c]  # ambient is calibrated per zone as measured (it already includes any leak)
             tr[:, zone] += self.leak * tr_leak[:, None]
-            aw[:, zone] += self.leak * aw_leak[:, None]
         return tr, aw
 
     # ------------------------------------------------------------- geometry

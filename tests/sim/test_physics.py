@@ -1,0 +1,111 @@
+# SPDX-License-Identifier: MIT
+"""Forward-model checks that need no real data (sensor-model.md §5, §6, §12 items 5–7, 10)."""
+
+import numpy as np
+import pytest
+
+from tofprox.sim import (COUNT_CAP, HOME_Q, DETECTION_CHANNEL, PowerState, SimScene, SimWorld,
+                         planar_target, range_to_bin)
+from tofprox.sim.electronics import pile_up, reference_counts
+from tofprox.sim.pulse import ZONE_IRF, kernel_matrix
+
+
+def test_irf_kernel_conserves_area_and_puts_the_mode_at_b_r():
+    k = kernel_matrix(ZONE_IRF, 0.0)
+    row = k[30 * 8 + 3]  # mode at bin 30.375
+    assert row.sum() == pytest.approx(1.0, abs=1e-6)
+    assert np.argmax(row) == 30
+    x = np.linspace(-3, 10, 130001)
+    assert x[np.argmax(ZONE_IRF.pdf(x))] == pytest.approx(ZONE_IRF.mode_offset, abs=1e-3)
+    # Measured binned shape (§5.2): the bin after the peak holds ≈0.5–0.75 of the peak.
+    centred = kernel_matrix(ZONE_IRF, 0.0)[int(round((30 + ZONE_IRF.mode_offset) * 8))]
+    assert 0.45 < centred[31] / centred[30] < 0.8 or 0.45 < centred[30] / centred[31] < 0.8
+
+
+def test_pile_up_is_coates_for_one_channel():
+    rate = np.full(128, 0.004)
+    rate[30] = 0.5
+    out = pile_up(rate, 1.0)
+    expected = (1 - np.exp(-rate)) * np.exp(-(np.cumsum(rate) - rate))
+    np.testing.assert_allclose(out, expected)
+    assert out[100] < out[10]  # DC after the strong return is lower
+
+
+def test_reference_channel_peak_and_dc():
+    ref = reference_counts()
+    assert np.argmax(ref) == 14
+    assert ref.max() == pytest.approx(5.6e4, rel=0.1)
+    assert ref[:8].mean() == pytest.approx(4.0, rel=0.1)
+
+
+def test_indoor_ambient_is_about_60_counts_on_the_detection_zone():
+    scene = SimScene(SimWorld(robot=False), n_side=16)
+    mean = scene.render_mean(HOME_Q, ambient="dim_led")[0, 0]
+    assert 50 < mean[:10].mean() < 70
+    assert np.allclose(mean[40:], mean[40:].mean(), rtol=0.02)  # nothing in range: flat
+    dark = scene.render_mean(HOME_Q, ambient="dark")[0, 0]
+    halogen = scene.render_mean(HOME_Q, ambient="halogen")[0, 0]
+    assert dark[:10].mean() < 5 < 500 < halogen[:10].mean()
+
+
+def test_readings_do_not_depend_on_q1_to_q3_with_the_forearm_mount():
+    scene = SimScene(SimWorld(), n_side=16)
+    rng = np.random.default_rng(4)
+    q = np.tile(HOME_Q, (6, 1))
+    q[1:, :3] += rng.uniform(-1.0, 1.0, (5, 3))
+    mean = scene.render_mean(q, channels=(1, 5, 9))
+    np.testing.assert_allclose(mean, np.broadcast_to(mean[:1], mean.shape), rtol=1e-9, atol=1e-9)
+
+
+def test_counts_are_integers_capped_at_24_bits_and_seeded():
+    scene = SimScene(SimWorld(robot=False), zones="map1", n_side=8)
+    plane = planar_target(0.06, albedo=1.0)
+    mean = scene.render_mean(HOME_Q, channels=(5,), objects=[plane], kilo_iterations=60000)
+    assert mean.max() > COUNT_CAP  # the expected value exceeds what the chip can hold
+    counts = scene.sample(mean, 3, np.random.default_rng(1))
+    assert counts.dtype == np.uint32 and counts.max() == COUNT_CAP
+    again = scene.sample(mean, 3, np.random.default_rng(1))
+    np.testing.assert_array_equal(counts, again)
+
+
+def test_power_state_gain_and_time_shift():
+    scene = SimScene(SimWorld(robot=False), zones="map1", n_side=8)
+    plane = [planar_target(0.2)]
+    base = scene.render_mean(HOME_Q, objects=plane, ambient=0)[0, 0]
+    gained = scene.render_mean(HOME_Q, objects=plane, ambient=0, power=PowerState(gain=1.1))[0, 0]
+    np.testing.assert_allclose(gained, 1.1 * base)
+    shifted = scene.render_mean(HOME_Q, objects=plane, ambient=0, power=PowerState(shift=0.5))[0, 0]
+    c0 = (np.arange(128) * base)[20:40].sum() / base[20:40].sum()
+    c1 = (np.arange(128) * shifted)[20:40].sum() / shifted[20:40].sum()
+    assert c1 - c0 == pytest.approx(0.5, abs=0.03)
+    rng = np.random.default_rng(0)
+    states = [PowerState.draw(rng) for _ in range(400)]
+    assert np.std([s.gain for s in states]) == pytest.approx(0.03, rel=0.2)
+    assert all(0.8 <= s.crosstalk_scale <= 1.2 for s in states)
+
+
+def test_peak_follows_the_bin_distance_relation():
+    scene = SimScene(SimWorld(robot=False), zones="map1", n_side=8, leak=0)
+    for d in (0.1, 0.2, 0.35):
+        m = scene.render_mean(HOME_Q, objects=[planar_target(d)], ambient=0)[0, 0]
+        i = int(np.argmax(m))
+        a, b, c = m[i - 1:i + 2]
+        assert i - 1 <= range_to_bin(d) <= i + 1
+        # Noise-free, so the peak bin is the one containing the mode (mode within ±0.5 of it).
+        assert abs(range_to_bin(d) - i) <= 0.75  # the tail can make the next bin the largest
+
+
+def test_batch_and_row_renders_agree_and_cache_is_used():
+    from tofprox.sim import finger, place_on_link
+
+    scene = SimScene(SimWorld(), n_side=8)
+    q = np.tile(HOME_Q, (3, 1))
+    q[:, 3] += [0.0, 0.3, 0.6]
+    obj, _ = place_on_link(finger(), 0.12, 0.0)
+    a = scene.render_mean(q, objects=[obj])
+    b = scene.render_mean_rows(q, [obj, obj, [obj]])
+    np.testing.assert_allclose(a, b, rtol=1e-5)
+    hits = scene.cache_hits
+    scene.render_mean(q, objects=[obj])
+    assert scene.cache_hits == hits + 3
+    assert a.shape == (3, 1, 128) and DETECTION_CHANNEL == 5

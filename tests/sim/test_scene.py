@@ -1,0 +1,115 @@
+# SPDX-License-Identifier: MIT
+"""Scene-level sanity: the robot's return in the detection zone, objects add returns (paper Fig. 3),
+placement ground truth, the on-chip blind spot, three-bounce paths off bare tubes."""
+
+import numpy as np
+import pytest
+
+from tofprox.sim import (SensorMount, SimScene, SimWorld, finger, foam_strip, hand, onchip_distances,
+                         place_on_link, random_placement, range_to_bin, reference_grid, sphere, box)
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return SimScene(SimWorld(), n_side=16)
+
+
+@pytest.fixture(scope="module")
+def grid_means(scene):
+    return scene.render_mean(reference_grid())[:, 0]
+
+
+def test_reference_grid_is_the_papers():
+    q = reference_grid()
+    assert q.shape == (2304, 6)
+    assert np.allclose(q[:, 3].min(), -np.pi) and np.allclose(q[:, 3].max(), -np.pi / 12)
+    assert np.allclose(q[:, 4].min(), -5 * np.pi / 6) and np.allclose(q[:, 4].max(), 5 * np.pi / 12)
+    assert np.allclose(q[:, 5].min(), -np.pi / 2) and np.allclose(q[:, 5].max(), 5 * np.pi / 12)
+
+
+def test_robot_return_is_visible_over_the_whole_grid_and_depends_on_q4_to_q6(grid_means):
+    dc = grid_means[:, :10].mean(1)
+    peak = grid_means[:, 16:81].max(1)
+    assert np.all(peak > 20 * dc)
+    spread = grid_means[:, 16:81].std(0).max() / np.median(peak)
+    assert spread > 0.2
+    # Everything the zone sees lies within the bin-80 window (≈0.93 m).
+    assert np.all(grid_means[:, 81:].max(1) < 3 * dc)
+
+
+@pytest.mark.parametrize("make", [finger, hand, lambda: foam_strip(0.01), lambda: foam_strip(0.02),
+                                  lambda: foam_strip(0.04)], ids=["finger", "hand", "foam1", "foam2", "foam4"])
+def test_an_object_touching_the_arm_adds_a_visible_return(scene, make):
+    q = reference_grid()[::300]
+    empty = scene.render_mean(q, objects=[])[:, 0]
+    for d in (0.05, 0.10, 0.15, 0.20, 0.25):
+        obj, truth = place_on_link(make(), d, 0.0)
+        assert truth == pytest.approx(d, abs=0.01)
+        with_obj = scene.render_mean(q, objects=[obj])[:, 0]
+        b = int(round(range_to_bin(truth)))
+        window = slice(b - 2, b + 3)
+        z = (with_obj[:, window] - empty[:, window]) / np.sqrt(empty[:, window])
+        assert np.all(z.max(1) > 5), f"{obj.name} at {d} m not visible: z = {z.max(1)}"
+
+
+def test_ground_truth_is_the_closest_point_of_the_object():
+    mount = SensorMount()
+    obj, truth = place_on_link(sphere(0.03), 0.2, 0.0, mount=mount)
+    sensor = mount.pose()[:3, 3]
+    centre = obj.pose @ obj.parts[0].pose
+    assert truth == pytest.approx(np.linalg.norm(centre[:3, 3] - sensor) - 0.03, abs=1e-9)
+    _, far = place_on_link(box((0.05, 0.05, 0.05)), 0.2, 0.06, mount=mount)
+    assert far > 0.2
+    with pytest.raises(ValueError):
+        place_on_link(finger(), -0.1, 0.0)
+
+
+def test_random_placements_follow_the_paper_protocol():
+    rng = np.random.default_rng(0)
+    info = [random_placement(rng)[2] for _ in range(200)]
+    assert all(0.01 <= i["distance"] <= 0.28 for i in info)
+    assert {i["kind"] for i in info} == {"finger", "hand", "foam_1cm", "foam_2cm", "foam_4cm"}
+    assert all(i["proximity"] == 0.0 for i in info if i["kind"] in ("finger", "hand"))
+
+
+def test_onchip_reports_the_robot_and_misses_a_weak_object_in_between(scene, grid_means):
+    robot_mm, conf = onchip_distances(grid_means[::100])
+    assert np.all(robot_mm[:, 0] > 0)
+    assert np.mean(robot_mm[:, 0] < 100) > 0.8  # mostly the arm surface near the sensor
+    assert np.all(conf[:, 0] > 0)
+    q = reference_grid()[:1]
+    obj, truth = place_on_link(finger(), 0.18, 0.0)
+    mm, _ = onchip_distances(scene.render_mean(q, objects=[obj])[:, 0])
+    assert np.all(np.abs(mm[0] - 1000 * truth) > 30)  # the finger is not reported
+    # A return that dominates the zone is reported.
+    big, truth_big = place_on_link(foam_strip(0.04), 0.12, 0.0)
+    mm_big, _ = onchip_distances(scene.render_mean(q, objects=[big])[:, 0])
+    assert np.min(np.abs(mm_big[0] - 1000 * truth_big)) < 15
+
+
+def test_three_bounce_paths_off_bare_tubes():
+    mount = SensorMount(tilt_deg=-2.0)  # the tube enters the zone's lower edge
+    q = reference_grid()[::400]
+    out = {}
+    for finish in ("bare", "taped"):
+        sc = SimScene(SimWorld(finish=finish, mount=mount), n_side=16)
+        obj, _ = place_on_link(foam_strip(0.04), 0.30, 0.06, mount=mount)
+        los = sc.render_mean(q, objects=[obj])[:, 0]
+        assert np.allclose(los, sc.render_mean(q, objects=[])[:, 0])  # outside the field of view
+        nlos = sc.render_mean(q, objects=[obj], three_bounce=True)[:, 0]
+        out[finish] = (nlos - los).max()
+    assert out["bare"] > 20 and out["bare"] > 10 * max(out["taped"], 1e-9)
+
+
+def test_environment_plane_beyond_range_lands_after_bin_80():
+    from tofprox.sim import HOME_Q, floor_plane
+    from tofprox.sim.kinematics import translate
+
+    probe = SimScene(SimWorld(robot=False), n_side=8)
+    sensor = probe.sensor_poses(HOME_Q)[0]
+    floor = floor_plane(z=0.0)
+    wall = floor.moved(sensor @ translate(0, 0, 1.22))  # slab face 1.2 m in front of the sensor
+    mean = SimScene(SimWorld(robot=False, environment=[wall]), n_side=8).render_mean(HOME_Q)[0, 0]
+    dc = mean[:10].mean()
+    assert np.argmax(mean) == pytest.approx(range_to_bin(1.2), abs=1.5)
+    assert mean[81:].max() > 5 * dc and mean[16:81].max() < 1.5 * dc
