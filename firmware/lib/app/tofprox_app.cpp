@@ -6,6 +6,16 @@
 #include "error_map.h"
 #include "persist.h"
 
+// Log texts live in flash on the AVR (RAM is scarce); APP_TEXT marks them, textByte reads them.
+#if defined(__AVR__)
+#include <avr/pgmspace.h>
+#define APP_TEXT(s) PSTR(s)
+static inline char textByte(const char* p) { return static_cast<char>(pgm_read_byte(p)); }
+#else
+#define APP_TEXT(s) (s)
+static inline char textByte(const char* p) { return *p; }
+#endif
+
 namespace tofapp {
 
 using tmf8820::Status;
@@ -50,6 +60,10 @@ void App::begin() {
   if (speed_) speed_->setI2cKhz(cfg_.i2c_khz);
   const Status s = bootSensor(false);
   sendHello();
+  if (image_.synthetic()) {
+    sendLog(tofproto::LogLevel::SEVERE,
+            APP_TEXT("firmware holds a SYNTHETIC test image: a real sensor will not start; rebuild with the ams image"));
+  }
   if (s != Status::kOk) fail(s);
 }
 
@@ -90,7 +104,7 @@ Status App::bootSensor(bool force_download, bool reload_calibration) {
       s = drv_.loadCalibration(cal);
     } else {
       sendLog(tofproto::LogLevel::WARNING,
-              "no stored calibration: running factory calibration once (needs no target within 40 cm)");
+              APP_TEXT("no stored calibration: running factory calibration once (needs no target within 40 cm)"));
       s = drv_.factoryCalibrate(measureConfig(), cal);
       if (s == Status::kOk) storeCalibration(storage_, serial_, cfg_.spad_map, range, cal);
       if (s == Status::kOk) s = drv_.configure(measureConfig());  // back to the measure settings
@@ -179,8 +193,7 @@ void App::handleFrame() {
       const Status trim = assembler_.setTrim(m.first_bin, n_bins, m.channel_mask);
       if (trim != Status::kOk) {
         sendLog(tofproto::LogLevel::WARNING,
-                "CONFIGURE refused: bins x channels x 2 bytes exceed the firmware's plane buffer "
-                "(TOFPROX_PLANE_BUFFER_BYTES); send fewer bins or channels");
+                APP_TEXT("CONFIGURE refused: 2 x bins x channels exceeds TOFPROX_PLANE_BUFFER_BYTES; send fewer"));
         sendNack(id, seq, ErrorCode::BAD_CONFIG_VALUE, 7);
         return;
       }
@@ -246,7 +259,7 @@ void App::poll() {
       return;
     }
     recovering_ = false;
-    sendLog(tofproto::LogLevel::INFO, "sensor recovered");
+    sendLog(tofproto::LogLevel::INFO, APP_TEXT("sensor recovered"));
     return;
   }
   if (measuring_ && sensor_ready_ && drv_.measuring()) measureOnce();
@@ -328,10 +341,11 @@ void App::sendNack(uint8_t id, uint8_t seq, ErrorCode code, uint32_t detail) {
 void App::sendLog(tofproto::LogLevel level, const char* text) {
   tofproto::LogHead h;
   h.level = level;
-  const size_t n = strlen(text);
-  h.text_len = static_cast<uint8_t>(n > 96 ? 96 : n);
+  uint8_t n = 0;
+  while (n < 96 && textByte(text + n) != '\0') ++n;  // text is APP_TEXT (flash on AVR)
+  h.text_len = n;
   if (!tofproto::beginLog(enc_, nextSeq(), h)) return;
-  for (uint8_t i = 0; i < h.text_len; ++i) enc_.put(static_cast<uint8_t>(text[i]));
+  for (uint8_t i = 0; i < h.text_len; ++i) enc_.put(static_cast<uint8_t>(textByte(text + i)));
   enc_.end();
   ++counters_.frames_sent;
 }
@@ -339,8 +353,10 @@ void App::sendLog(tofproto::LogLevel level, const char* text) {
 void App::sendHello() {
   tofproto::HelloMsg m;
   memset(&m, 0, sizeof(m));
-  strncpy(m.firmware_version, TOFPROX_FIRMWARE_VERSION, sizeof(m.firmware_version));
-  strncpy(m.board, TOFPROX_BOARD_NAME, sizeof(m.board));
+  const char* version = APP_TEXT(TOFPROX_FIRMWARE_VERSION);
+  const char* board = APP_TEXT(TOFPROX_BOARD_NAME);
+  for (uint8_t i = 0; i < sizeof(m.firmware_version) - 1 && textByte(version + i); ++i) m.firmware_version[i] = textByte(version + i);
+  for (uint8_t i = 0; i < sizeof(m.board) - 1 && textByte(board + i); ++i) m.board[i] = textByte(board + i);
   m.protocol_major = tofproto::kProtocolVersionMajor;
   m.protocol_minor = tofproto::kProtocolVersionMinor;
   m.schema_hash = tofproto::kSchemaHash;

@@ -17,8 +17,9 @@
 
 #ifndef TOFPROX_PLANE_BUFFER_BYTES
 #if defined(__AVR__)
-// ATmega32U4 (2560 B RAM): 6 channels x 80 bins. Larger CONFIGUREs are NACKed with a reason.
-#define TOFPROX_PLANE_BUFFER_BYTES 960
+// ATmega32U4 (2560 B RAM): 5 channels x 80 bins (or 10 x 40). Larger CONFIGUREs are NACKed with
+// a reason. Measured: static RAM stays below the 80 % CI limit, leaving ~650 B for the stack.
+#define TOFPROX_PLANE_BUFFER_BYTES 800
 #else
 #define TOFPROX_PLANE_BUFFER_BYTES 1600  // all 10 channels x 80 bins
 #endif
@@ -28,7 +29,7 @@
 #define TOFPROX_FIRMWARE_VERSION "0.1.0"
 #endif
 #ifndef TOFPROX_BOARD_NAME
-#define TOFPROX_BOARD_NAME "promicro-3v3"
+#define TOFPROX_BOARD_NAME "promicro32u4"
 #endif
 
 namespace tofapp {

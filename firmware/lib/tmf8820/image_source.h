@@ -12,6 +12,8 @@ class ImageSource {
   virtual uint32_t size() const = 0;
   /// RAM load address (low 16 bits are sent with ADDR_RAM; all known images load at 0x0000).
   virtual uint16_t loadAddress() const { return 0x0000; }
+  /// True for a made-up test image (tools/ams_image.py --synthetic): it cannot run on a sensor.
+  virtual bool synthetic() const { return false; }
   /// Copy `len` bytes starting at `offset` into `out`.
   virtual void read(uint32_t offset, uint8_t* out, uint8_t len) const = 0;
 
