@@ -109,3 +109,13 @@ def test_batch_and_row_renders_agree_and_cache_is_used():
     scene.render_mean(q, objects=[obj])
     assert scene.cache_hits == hits + 3
     assert a.shape == (3, 1, 128) and DETECTION_CHANNEL == 5
+
+
+def test_view_cone_culling_does_not_change_the_result():
+    q = np.tile(HOME_Q, (40, 1))
+    q[:, 3:] += np.random.default_rng(5).uniform(-1.5, 1.5, (40, 3))
+    scene = SimScene(SimWorld(), n_side=8)
+    culled = scene.render_mean(q, channels=(1, 5))
+    # Three-bounce rendering disables culling; with no external object it adds nothing.
+    full = scene.render_mean(q, channels=(1, 5), objects=[], three_bounce=True)
+    np.testing.assert_allclose(culled, full, rtol=1e-12)

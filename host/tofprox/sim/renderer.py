@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tofprox.interfaces import N_BINS
+from tofprox.sim.geometry import Box, Capsule, Cylinder, Disk, Sphere
 from tofprox.sim.materials import brdf_colocated
 from tofprox.sim.parts import Part
 from tofprox.sim.pulse import FINE, range_to_bin
@@ -103,12 +104,11 @@ def _intersect_part(part: Part, sensor_from_part: np.ndarray, dirs: np.ndarray, 
     """
     part_from_sensor = np.linalg.inv(sensor_from_part)
     rot = part_from_sensor[..., :3, :3]
-    d_local = np.einsum("...ij,...rj->...ri", rot, np.broadcast_to(dirs, rot.shape[:-2] + dirs.shape[-2:])) \
-        if dirs.ndim == 3 else np.einsum("...ij,rj->...ri", rot, dirs)
+    d_local = np.matmul(dirs, np.swapaxes(rot, -1, -2))  # (..., R, 3) = rot · dirᵀ per pose
     if origins is None:
         o_local = part_from_sensor[..., None, :3, 3]
     else:
-        o_local = np.einsum("...ij,...rj->...ri", rot, origins) + part_from_sensor[..., None, :3, 3]
+        o_local = np.matmul(origins, np.swapaxes(rot, -1, -2)) + part_from_sensor[..., None, :3, 3]
     hit = part.shape.intersect(o_local, d_local)
     v = -d_local
     cos_n = np.sum(v * hit.normal, axis=-1)
@@ -152,14 +152,27 @@ def cast_transients(parts: list[Part], poses: list[np.ndarray], n_batch: int, ra
     best_rho = np.full((n_batch, n_rays), radiometry.room_albedo)
     best_part = np.full((n_batch, n_rays), -1)
     best_geom: list = []
+    cull = radiometry.nlos_gain == 0 and n_rays > 0
+    cone_cos = float(np.min(rays.dirs[:, 2])) if n_rays else 1.0
     for k, (part, pose) in enumerate(zip(parts, poses)):
-        t, lam, hit, d_local, o_local, rot = _intersect_part(part, np.asarray(pose), rays.dirs)
-        t = np.broadcast_to(t, best_t.shape)
-        closer = t < best_t
-        best_t = np.where(closer, t, best_t)
-        best_lam = np.where(closer, np.broadcast_to(lam, best_lam.shape), best_lam)
-        best_rho = np.where(closer, part.material.rho_d, best_rho)
-        best_part = np.where(closer, k, best_part)
+        pose = np.asarray(pose)
+        rows = slice(None)
+        if cull:
+            visible = _may_enter_cone(part, pose, cone_cos)
+            if not np.any(visible):
+                best_geom.append(None)
+                continue
+            if pose.ndim == 3 and not np.all(visible):
+                rows = np.nonzero(visible)[0]
+                pose = pose[rows]
+        t, lam, hit, d_local, o_local, rot = _intersect_part(part, pose, rays.dirs)
+        sub_t = best_t[rows]
+        t = np.broadcast_to(t, sub_t.shape)
+        closer = t < sub_t
+        best_t[rows] = np.where(closer, t, sub_t)
+        best_lam[rows] = np.where(closer, np.broadcast_to(lam, sub_t.shape), best_lam[rows])
+        best_rho[rows] = np.where(closer, part.material.rho_d, best_rho[rows])
+        best_part[rows] = np.where(closer, k, best_part[rows])
         best_geom.append((hit, rot))
     hit_any = np.isfinite(best_t)
     r = np.where(hit_any, best_t, 1.0)
@@ -177,6 +190,32 @@ def cast_transients(parts: list[Part], poses: list[np.ndarray], n_batch: int, ra
     if extra_lam is not None:
         _splat(transient, extra_range, extra_lam, rays.slot, fine)
     return transient, amb
+
+
+def _bounding_sphere(shape) -> tuple[np.ndarray, float]:
+    """Centre (local frame) and radius of a sphere enclosing a primitive."""
+    if isinstance(shape, Sphere):
+        return np.zeros(3), shape.radius
+    if isinstance(shape, (Cylinder, Capsule)):
+        half = (shape.z1 - shape.z0) / 2
+        extra = shape.radius if isinstance(shape, Capsule) else 0.0
+        return np.array([0.0, 0.0, (shape.z0 + shape.z1) / 2]), float(np.hypot(shape.radius, half) + extra)
+    if isinstance(shape, Disk):
+        return np.zeros(3), shape.radius
+    if isinstance(shape, Box):
+        return np.zeros(3), float(np.linalg.norm(shape.size) / 2)
+    raise TypeError(f"no bounding sphere for {type(shape).__name__}")
+
+
+def _may_enter_cone(part: Part, sensor_from_part: np.ndarray, cone_cos: float) -> np.ndarray:
+    """Whether the part's bounding sphere reaches into the cone around +z holding all rays."""
+    centre, radius = _bounding_sphere(part.shape)
+    c = (sensor_from_part[..., :3, :3] @ centre) + sensor_from_part[..., :3, 3]
+    dist = np.linalg.norm(c, axis=-1)
+    inside = dist <= radius
+    cos_c = c[..., 2] / np.maximum(dist, 1e-12)
+    ang = np.arccos(np.clip(cos_c, -1, 1)) - np.arcsin(np.clip(radius / np.maximum(dist, 1e-12), 0, 1))
+    return inside | (ang <= np.arccos(np.clip(cone_cos, -1, 1)) + 1e-9)
 
 
 def _splat(transient: np.ndarray, rng_m: np.ndarray, lam: np.ndarray, slot: np.ndarray, fine: int) -> None:

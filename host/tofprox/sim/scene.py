@@ -218,7 +218,7 @@ class SimScene:
                 tr, aw = self._cast(parts, poses, len(idx), rays, self._radiometry(three_bounce), channels)
                 out[idx], amb[idx] = tr, aw
                 for j, i in enumerate(idx):
-                    self._cache[keys[i]] = (tr[j].astype(np.float32), aw[j])
+                    self._cache[keys[i]] = (tr[j].copy(), aw[j].copy())
                 if progress is not None:
                     progress.update(len(idx))
             while len(self._cache) > self._cache_size:
