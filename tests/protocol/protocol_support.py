@@ -8,6 +8,8 @@ import os
 import tty
 from pathlib import Path
 
+from tofprox import protocol as p
+
 ROOT = Path(__file__).resolve().parents[2]
 VECTORS = ROOT / "protocol" / "vectors" / "vectors.json"
 ECHO_DEVICE = ROOT / "build" / "tests-firmware" / "bin" / "echo_device"
@@ -31,3 +33,14 @@ class PtyPair:
                 os.close(fd)
             except OSError:
                 pass  # already closed by the test (an "unplug")
+
+
+def build(vector: dict):
+    """The message a golden message vector describes (enum fields by name, arrays as tuples)."""
+    cls = {c.NAME: c for c in p.MESSAGES}[vector["message"]]
+    kwargs = {}
+    for name, value in vector["fields"].items():
+        kwargs[name] = tuple(value) if isinstance(value, list) else value
+    for fname, enum_cls in cls._ENUMS:
+        kwargs[fname] = enum_cls[kwargs[fname]]
+    return cls(**kwargs, seq=vector["seq"])

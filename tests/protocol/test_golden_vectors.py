@@ -8,20 +8,9 @@ from cobs import cobs
 
 from tofprox import protocol as p
 
-from protocol_support import load_vectors
+from protocol_support import build, load_vectors
 
 VECTORS = load_vectors()
-CLASS_BY_NAME = {cls.NAME: cls for cls in p.MESSAGES}
-
-
-def build(vector: dict):
-    cls = CLASS_BY_NAME[vector["message"]]
-    kwargs = {}
-    for name, value in vector["fields"].items():
-        kwargs[name] = tuple(value) if isinstance(value, list) else value
-    for fname, enum_cls in cls._ENUMS:
-        kwargs[fname] = enum_cls[kwargs[fname]]
-    return cls(**kwargs, seq=vector["seq"])
 
 
 def test_vectors_match_this_spec():

@@ -13,8 +13,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from protocol_support import load_vectors
-from test_vectors import build
+from protocol_support import build, load_vectors
 from tofprox import protocol as p
 from tofprox.link import SerialLink
 
