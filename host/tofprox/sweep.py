@@ -366,6 +366,9 @@ def run_sweep(plan: SweepPlan, robot: Robot, sensor: Sensor, store, clock: Clock
             bar.update(1)
             if on_pose is not None:
                 on_pose(i)
+    except KeyboardInterrupt:
+        robot.stop()  # Ctrl-C mid-move: do not leave the arm coasting to the old target
+        raise
     finally:
         bar.close()
     return captured

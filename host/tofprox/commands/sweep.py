@@ -105,6 +105,12 @@ def run_from_settings(s: Settings) -> int:
             store = CaptureStore(out)
             _check_resume(store, meta)
             eprint(f"resuming {out}: {len(store)} of {grid.n_poses} poses already stored")
+            boots = store.boot_counters()
+            if boots and info.boot_counter not in boots:
+                eprint(f"warning: the sensor was power-cycled since the stored poses were "
+                       f"captured (boot {info.boot_counter}, stored {boots}); its histogram "
+                       "bias differs between power cycles, so the new poses carry a different "
+                       "bias (recorded per pose). For the cleanest model, sweep in one boot.")
         else:
             store = CaptureStore.create(out, meta)
         with store:
