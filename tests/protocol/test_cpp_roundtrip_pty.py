@@ -102,3 +102,66 @@ def test_cpp_drops_corrupted_frames_and_keeps_going(echo):
     assert link.receive(timeout_s=0.2) is None
     stderr = echo.finish()
     assert "echoed=2 frames=2 bad_cobs=1 too_short=0 bad_crc=1 unknown_id=0" in stderr, stderr
+
+
+def test_cpp_reencoding_is_byte_identical(echo):
+    """The C++ encoder produces exactly Python's bytes (read raw from the port, not decoded)."""
+    link = echo.link
+    port = link._serial  # noqa: SLF001 - raw bytes on purpose
+    port.timeout = 5.0
+    rng = np.random.default_rng(7)
+    msgs = _vector_messages() + [
+        p.Histogram(sensor=0, channel=int(c), frame_seq=int(c), t_start_us=1, t_end_us=2, first_bin=1,
+                    counts=tuple(int(x) for x in rng.integers(0, 2**24, size=80)), seq=int(c))
+        for c in range(10)]
+    for msg in msgs:
+        frame = p.encode(msg)
+        port.write(frame)
+        assert port.read_until(b"\x00") == frame, type(msg).__name__
+
+
+def test_cpp_decoder_under_random_corruption(echo):
+    """Corrupted frames never come back; every untouched frame does, in order."""
+    link = echo.link
+    rng = np.random.default_rng(99)
+    msgs = [p.Histogram(sensor=0, channel=5, frame_seq=i, t_start_us=i, t_end_us=i + 1, first_bin=1,
+                        counts=tuple(int(x) for x in rng.integers(0, 2**24, size=int(rng.integers(0, 81)))),
+                        seq=i & 0xFF) for i in range(150)]
+    frames = [bytearray(p.encode(m)) for m in msgs]
+    touched = [False] * len(frames)
+    for i in rng.choice(len(frames), size=40, replace=False):
+        f = frames[i]
+        kind = rng.integers(0, 4)
+        at = int(rng.integers(0, len(f)))
+        touched[i] = True
+        if at == len(f) - 1 and i + 1 < len(frames):
+            touched[i + 1] = True
+        if kind == 0:
+            f[at] ^= 1 << int(rng.integers(0, 8))
+        elif kind == 1:
+            del f[at]
+        elif kind == 2:
+            del f[max(1, at):]
+            if i + 1 < len(frames):
+                touched[i + 1] = True
+        else:
+            touched[i] = False  # garbage before an intact frame, ended by a delimiter
+            frames[i] = bytearray(rng.integers(0, 256, size=30, dtype=np.uint8).tobytes() + b"\x00") + f
+    port = link._serial  # noqa: SLF001
+    got = []
+    for k in range(0, len(frames), 10):  # a few KB in flight at a time
+        port.write(b"".join(bytes(f) for f in frames[k:k + 10]))
+        while True:
+            m = link.receive(timeout_s=0.05)  # late frames are picked up in a later round
+            if m is None:
+                break
+            got.append(m)
+    port.write(b"\x00")
+    while (m := link.receive(timeout_s=1.0)) is not None:
+        got.append(m)
+    for m in got:
+        assert m in msgs
+    expected = [m for m, t in zip(msgs, touched) if not t]
+    it = iter(got)
+    assert all(any(x == e for x in it) for e in expected)
+    assert len(got) >= len(expected)

@@ -14,7 +14,9 @@ VECTORS = load_vectors()
 
 
 def test_vectors_match_this_spec():
-    assert VECTORS["schema_hash"] == f"0x{p.SCHEMA_HASH:08X}", "vectors were made for another spec"
+    assert VECTORS["schema_hash"] == f"0x{p.SCHEMA_HASH:08X}", (
+        "protocol/vectors/vectors.json was made for another spec: after a deliberate spec change run "
+        "python tools/protogen/make_vectors.py and python tools/protogen.py, and review the diff")
     assert VECTORS["max_frame_len"] == p.MAX_FRAME_LEN
 
 
