@@ -119,3 +119,42 @@ def test_view_cone_culling_does_not_change_the_result():
     # Three-bounce rendering disables culling; with no external object it adds nothing.
     full = scene.render_mean(q, channels=(1, 5), objects=[], three_bounce=True)
     np.testing.assert_allclose(culled, full, rtol=1e-12)
+
+
+def test_layouts_put_the_detection_zone_where_documented():
+    from tofprox.sim import DETECTION_ZONE, MAP1_ZONES, zone_layout
+
+    assert zone_layout("paper")[5] == DETECTION_ZONE and zone_layout("paper")[4] == MAP1_ZONES[3]
+    assert zone_layout("map1")[5] == MAP1_ZONES[4]
+    both = zone_layout("map1+detection")
+    assert both[10] == DETECTION_ZONE and both[5] == MAP1_ZONES[4]
+    scene = SimScene(SimWorld(), zones="map1+detection", n_side=8)
+    mean = scene.render_mean(HOME_Q, channels=(0, 5, 10))
+    paper = SimScene(SimWorld(), n_side=8).render_mean(HOME_Q, channels=(5,))
+    np.testing.assert_allclose(mean[0, 2], paper[0, 0])
+    with pytest.raises(ValueError, match="layout"):
+        zone_layout("map2")
+
+
+def test_kde_ambient_estimate_tracks_the_post_peak_dc():
+    """§9 / §12.9: the grid KDE mode over bins 1–80 follows the DC after the robot return."""
+    from tofprox.sim import foam_strip, place_on_link
+
+    scene = SimScene(SimWorld(), n_side=8)
+    q = np.tile(HOME_Q, (30, 1))
+    q[:, 3:] += np.random.default_rng(1).uniform(-0.8, 0.8, (30, 3))
+    obj, _ = place_on_link(foam_strip(0.04), 0.09, 0.0)  # a strong return: s ≈ 0.3 per pulse
+    mean = scene.render_mean(q, objects=[obj])[:, 0]
+    frames = scene.sample(mean, 4, np.random.default_rng(2)).reshape(-1, 128).astype(float)
+    sigma = 5.0
+    modes = []
+    for h in frames:
+        x = h[1:81]
+        grid = np.arange(x.min() - 3 * sigma, np.median(x) + 3 * sigma, 0.5)
+        dens = np.exp(-0.5 * ((grid[:, None] - x[None, :]) / sigma) ** 2).sum(1)
+        modes.append(grid[np.argmax(dens)])
+    modes = np.array(modes)
+    pre = np.repeat(mean[:, :10].mean(1), 4)
+    post = np.repeat(mean[:, 60:81].mean(1), 4)
+    assert np.all(post < 0.85 * pre)  # pile-up lowers the DC after the return
+    assert np.median(np.abs(modes - post)) < np.median(np.abs(modes - pre))

@@ -5,7 +5,8 @@ Channel layout (Frame.channel): 0 = reference, 1..9 = zones of the 3x3 map (zone
 i ↔ channel i + 1). With ``zones="paper"`` (default) channel 5 holds the project's
 10°-diagonal detection zone ("custom SPAD map: channel 5 is the 10°-diagonal zone") and
 the other zones are SPAD map 1's; with ``zones="map1"`` all nine are map 1's (channel 5 =
-the 0.032 sr centre zone of the real data sets).
+the 0.032 sr centre zone of the real data sets); ``zones="map1+detection"`` (batch API only)
+adds the detection zone as an extra channel 10 beside the nine map-1 zones.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from tofprox.sim.renderer import Radiometry, RaySet, cast_transients
 from tofprox.sim.world import SimWorld
 from tofprox.sim.zones import DETECTION_ZONE, MAP1_ZONES, ZoneSpec, zone_rays
 
-__all__ = ["DETECTION_CHANNEL", "N_CHANNELS", "zone_layout", "SimScene"]
+__all__ = ["DETECTION_CHANNEL", "EXTRA_DETECTION_CHANNEL", "N_CHANNELS", "zone_layout", "SimScene"]
 
 #: Frame.channel of the detection zone.
 DETECTION_CHANNEL = 5
@@ -35,13 +36,19 @@ DETECTION_CHANNEL = 5
 N_CHANNELS = 10
 
 
+#: Extra channel of the ``"map1+detection"`` layout holding the detection zone.
+EXTRA_DETECTION_CHANNEL = 10
+
+
 def zone_layout(name: str = "paper") -> dict[int, ZoneSpec]:
-    """Channel (1..9) → zone for a named layout (``"paper"`` or ``"map1"``)."""
+    """Channel → zone for a named layout (``"paper"``, ``"map1"`` or ``"map1+detection"``)."""
     zones = {i + 1: z for i, z in enumerate(MAP1_ZONES)}
     if name == "paper":
         zones[DETECTION_CHANNEL] = DETECTION_ZONE
+    elif name == "map1+detection":
+        zones[EXTRA_DETECTION_CHANNEL] = DETECTION_ZONE
     elif name != "map1":
-        raise ValueError(f"unknown zone layout {name!r}; use 'paper' or 'map1'")
+        raise ValueError(f"unknown zone layout {name!r}; use 'paper', 'map1' or 'map1+detection'")
     return zones
 
 
@@ -112,7 +119,10 @@ class SimScene:
         if channel not in self._rays:
             if channel not in self.zones:
                 raise ValueError(f"channel {channel} has no zone; zone channels are {sorted(self.zones)}")
-            rng = np.random.default_rng([self.ray_seed, channel])
+            z = self.zones[channel]
+            # Seeded by the zone's geometry, so a zone gets the same rays on any channel.
+            rng = np.random.default_rng([self.ray_seed] + [int(round((v + 4.0) * 1e6))
+                                                          for v in (z.cx, z.cy, z.width, z.height)])
             self._rays[channel] = zone_rays(self.zones[channel], self.n_side, rng)
         return self._rays[channel]
 
