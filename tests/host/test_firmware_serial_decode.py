@@ -9,8 +9,10 @@ C++ protocol code on the register-level emulator) reads CONFIGURE/START frames e
 
 from __future__ import annotations
 
+import importlib.util
 import shutil
 import subprocess
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -69,6 +71,12 @@ def test_default_stream_decodes_to_the_fed_counts(program: Path, tmp_path: Path)
     msgs = _run(program, tmp_path, counts, [proto.Start(frame_count=3, seq=0)], polls=3)
     hello = [m for m in msgs if isinstance(m, proto.Hello)]
     assert len(hello) == 1 and hello[0].schema_hash == proto.SCHEMA_HASH and hello[0].boot_counter == 1
+    # The C++ synthetic image (firmware/emulator/synthetic_image.h) equals tools/ams_image.py --synthetic.
+    spec = importlib.util.spec_from_file_location("ams_image", ROOT / "tools" / "ams_image.py")
+    ams_image = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(ams_image)
+    assert hello[0].image_size == 2600
+    assert hello[0].image_crc == zlib.crc32(ams_image.synthetic_image(2600, 1))
     hists = [m for m in msgs if isinstance(m, proto.Histogram)]
     assert [h.frame_seq for h in hists] == [0, 1, 2]
     for h in hists:
