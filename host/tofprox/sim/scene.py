@@ -95,7 +95,7 @@ class SimScene:
 
     def __init__(self, world: SimWorld, zones="paper", n_side: int = 32, ray_seed: int = 0,
                  radiometry: Radiometry = Radiometry(), electronics: ElectronicsParams = ElectronicsParams(),
-                 chunk: int = 64, cache_size: int = 50_000, nlos_gain: float = 0.5,
+                 chunk: int = 64, cache_size: int = 6000, nlos_gain: float = 0.5,
                  leak: float = 0.0098, leak_n_side: int = 8) -> None:
         self.world = world
         self.zones = zone_layout(zones) if isinstance(zones, str) else dict(zones)
