@@ -113,3 +113,14 @@ def test_environment_plane_beyond_range_lands_after_bin_80():
     dc = mean[:10].mean()
     assert np.argmax(mean) == pytest.approx(range_to_bin(1.2), abs=1.5)
     assert mean[81:].max() > 5 * dc and mean[16:81].max() < 1.5 * dc
+
+
+def test_render_captures_for_evaluations(scene):
+    q = reference_grid()[::600]
+    placed = [place_on_link(foam_strip(0.04), 0.08 + 0.04 * i, 0.0)[0] for i in range(len(q) - 1)] + [None]
+    out = scene.render_captures(q, placed, 3, np.random.default_rng(0), ambient="fluorescent")
+    assert out["counts"].shape == (len(q), 3, 128) and out["counts"].dtype == np.uint32
+    assert out["onchip_mm"].shape == (len(q), 3, 2)
+    # The strip dominates its zone, so the chip reports it at 8 cm.
+    assert np.min(np.abs(out["onchip_mm"][0] - 80)) < 15
+    np.testing.assert_allclose(out["mean"][-1], scene.render_mean(q[-1:], objects=[], ambient="fluorescent")[0, 0])

@@ -24,6 +24,8 @@ Batch API for sweeps and evaluation::
     counts = scene.sample(mean, n_frames, rng)             # -> (N, n_frames, C, 128) uint32
     frames = scene.render(q_batch, n_frames, rng, channels=(5,))   # both steps at once
     mean = scene.render_mean_rows(q_batch, objects_rows)   # one object set per row
+    caps = scene.render_captures(q_batch, objects_rows, n_frames, rng, ambient=..., power=...,
+                                 three_bounce=False)       # counts, mean, onchip_mm, onchip_confidence
     dist_mm, conf = onchip_distances(counts)               # (..., 2) on-chip style results
     power = PowerState.draw(rng)                           # a power-up (gain, shift, crosstalk)
 

@@ -22,6 +22,7 @@ from tofprox.interfaces import N_BINS
 from tofprox.sim.electronics import (REFERENCE_PULSES, ElectronicsParams, PowerState, ambient_level,
                                      reference_counts, sample_counts, zone_counts)
 from tofprox.sim.kinematics import link_poses
+from tofprox.sim.onchip import onchip_distances
 from tofprox.sim.parts import WORLD, Part
 from tofprox.sim.pulse import FINE
 from tofprox.sim.renderer import Radiometry, RaySet, cast_transients
@@ -205,6 +206,7 @@ class SimScene:
         channels = tuple(int(c) for c in channels)
         objs = self.world.objects if objects is None else tuple(objects)
         base_key = (channels, _objects_key(objs), self.world.version if objects is None else -1,
+                    repr(self.world.mount), self.world.finish, len(self.world.robot_parts),
                     self.n_side, self.ray_seed, bool(three_bounce), self.leak, self.leak_n_side)
         n = len(q_batch)
         out = np.zeros((n, len(channels), N_BINS * FINE), dtype=np.float64)
@@ -322,6 +324,24 @@ class SimScene:
     def sample(mean: np.ndarray, n_frames: int, rng: np.random.Generator) -> np.ndarray:
         """Integer frames ``(N, n_frames, ...)`` (uint32, Poisson, 24-bit cap) of means ``(N, ...)``."""
         return sample_counts(mean, rng, n_frames)
+
+    def render_captures(self, q_batch, objects_rows, n_frames: int, rng: np.random.Generator, *,
+                        channel: int = DETECTION_CHANNEL, power: PowerState = PowerState(),
+                        ambient="dim_led", kilo_iterations: int = 4000,
+                        three_bounce: bool = False) -> dict[str, np.ndarray]:
+        """Noisy captures of one channel with one object set per row (for evaluations).
+
+        Returns
+        -------
+        dict
+            ``counts`` ``(N, n_frames, 128)`` uint32; ``mean`` ``(N, 128)`` noise-free;
+            ``onchip_mm`` / ``onchip_confidence`` ``(N, n_frames, 2)`` on-chip style results.
+        """
+        mean = self.render_mean_rows(q_batch, objects_rows, (channel,), power=power, ambient=ambient,
+                                     kilo_iterations=kilo_iterations, three_bounce=three_bounce)[:, 0]
+        counts = self.sample(mean, n_frames, rng)
+        mm, conf = onchip_distances(counts)
+        return {"counts": counts, "mean": mean, "onchip_mm": mm, "onchip_confidence": conf}
 
     def render(self, q_batch, n_frames: int, rng: np.random.Generator,
                channels: Sequence[int] = (DETECTION_CHANNEL,), **kwargs) -> np.ndarray:
