@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 # SPDX-License-Identifier: MIT
-"""Build and run the firmware frame-budget benchmark (tests/firmware/app/fw_bench_i2c.cpp).
+"""Build and run the firmware frame-budget benchmark (tests/firmware/test_app/fw_bench_i2c.cpp).
 
 Prints I2C bytes and bus time per measurement at 400 kHz and 1 MHz, USB bytes per measurement and
 the legacy CSV baseline, for a few trims. Not a timed test: the figures come from the emulated

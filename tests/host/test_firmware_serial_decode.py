@@ -2,7 +2,7 @@
 """The bytes the firmware puts on the serial port, decoded by the Python host, give the counts the
 emulated TMF8820 was fed.
 
-A host-built program (tests/firmware/app/fw_serial_dump.cpp: the real app, driver and generated
+A host-built program (tests/firmware/test_app/fw_serial_dump.cpp: the real app, driver and generated
 C++ protocol code on the register-level emulator) reads CONFIGURE/START frames encoded here with
 ``tofprox.protocol.encode``, measures histograms written here, and prints its serial output.
 """

@@ -6,6 +6,7 @@
 //
 //   make -C tests/firmware && build/tests-firmware/bin/fw_bench_i2c
 //   (python tools/bench_firmware_i2c.py builds and runs it)
+#ifndef PIO_UNIT_TESTING  // a helper program (Makefile), not part of `pio test -e native`
 #include <cstdio>
 #include <string>
 
@@ -77,3 +78,4 @@ int main() {
   }
   return 0;
 }
+#endif  // PIO_UNIT_TESTING

@@ -5,6 +5,7 @@
 // tests/host/test_firmware_serial_decode.py (Python decodes the bytes with tofprox.protocol).
 //
 //   fw_serial_dump --histograms H.txt --commands C.bin --polls N > serial.bin
+#ifndef PIO_UNIT_TESTING  // a helper program (Makefile), not part of `pio test -e native`
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -53,3 +54,4 @@ int main(int argc, char** argv) {
                static_cast<unsigned>(rig.app->counters().measurements), static_cast<double>(rig.clock.nowUs()) / 1e6);
   return 0;
 }
+#endif  // PIO_UNIT_TESTING

@@ -5,7 +5,8 @@ from SCons.Script import AlwaysBuild, Default, DefaultEnvironment
 
 env = DefaultEnvironment()
 for key in ("CC", "CXX", "AS", "AR", "RANLIB", "LINK"):
-    env.pop(key, None)
+    if key in env:
+        del env[key]
 for tool in ("gcc", "g++", "gnulink", "ar", "as"):
     env.Tool(tool)
 
