@@ -81,6 +81,7 @@ messages:
   - name: hello
     id: 0x01
     direction: device_to_host
+    size: {fixed: 62, max: 62}
     doc: Identifies the device. Sent once after boot and in answer to GET_INFO.
     fields:
       - {name: firmware_version, type: char, length: 16, unit: "", doc: "Firmware version string, e.g. \"0.1.0\", NUL-padded ASCII."}
@@ -100,6 +101,7 @@ messages:
   - name: histogram
     id: 0x02
     direction: device_to_host
+    size: {fixed: 16, max: 400}
     doc: >-
       The counts of one channel of one measurement, bins first_bin .. first_bin + bin_count - 1.
       All channels of one measurement share frame_seq.
@@ -116,6 +118,7 @@ messages:
   - name: result
     id: 0x03
     direction: device_to_host
+    size: {fixed: 82, max: 82}
     doc: The on-chip result frame (RID 0x10) of one measurement. Index i = object * 9 + (zone - 1).
     fields:
       - {name: sensor, type: u8, unit: "", doc: "Sensor index on the device."}
@@ -134,6 +137,7 @@ messages:
   - name: error
     id: 0x04
     direction: device_to_host
+    size: {fixed: 7, max: 7}
     doc: Something failed on the device. Sent when it happens; the matching STATUS counter also moves.
     fields:
       - {name: code, type: u16, enum: error_code, unit: "", doc: "What failed."}
@@ -143,6 +147,7 @@ messages:
   - name: ack
     id: 0x05
     direction: device_to_host
+    size: {fixed: 2, max: 2}
     doc: A command was accepted (and, for PING/START/STOP/CONFIGURE/RESET_SENSOR, carried out).
     fields:
       - {name: command_id, type: u8, unit: "", doc: "Message id of the command."}
@@ -151,6 +156,7 @@ messages:
   - name: nack
     id: 0x06
     direction: device_to_host
+    size: {fixed: 8, max: 8}
     doc: A command was refused or failed.
     fields:
       - {name: command_id, type: u8, unit: "", doc: "Message id of the command."}
@@ -161,6 +167,7 @@ messages:
   - name: log
     id: 0x07
     direction: device_to_host
+    size: {fixed: 2, max: 98}
     doc: Human-readable text from the firmware.
     fields:
       - {name: level, type: u8, enum: log_level, unit: "", doc: "Severity."}
@@ -170,6 +177,7 @@ messages:
   - name: status
     id: 0x08
     direction: device_to_host
+    size: {fixed: 38, max: 38}
     doc: Firmware-side failure counters since boot (each failure kind has its own counter). Sent in answer to GET_STATUS.
     fields:
       - {name: uptime_ms, type: u32, unit: ms, doc: "Device uptime."}
@@ -193,18 +201,21 @@ messages:
   - name: ping
     id: 0x81
     direction: host_to_device
+    size: {fixed: 0, max: 0}
     doc: Liveness check; the device answers ACK.
     fields: []
 
   - name: get_info
     id: 0x82
     direction: host_to_device
+    size: {fixed: 0, max: 0}
     doc: Ask for HELLO.
     fields: []
 
   - name: start
     id: 0x83
     direction: host_to_device
+    size: {fixed: 4, max: 4}
     doc: Start measuring with the current configuration; ACK, then HISTOGRAM/RESULT per measurement.
     fields:
       - {name: frame_count, type: u32, unit: frames, default: 0, doc: "Stop after this many measurements; 0 = until STOP."}
@@ -212,12 +223,14 @@ messages:
   - name: stop
     id: 0x84
     direction: host_to_device
+    size: {fixed: 0, max: 0}
     doc: Stop measuring; ACK once the sensor is idle.
     fields: []
 
   - name: configure
     id: 0x85
     direction: host_to_device
+    size: {fixed: 12, max: 12}
     doc: Measurement configuration; takes effect from the next measurement. NACK BAD_CONFIG_VALUE if a field is outside its limits.
     fields:
       - {name: period_ms, type: u16, unit: ms, default: 1, min: 1, max: 10000, doc: "Measurement period (1 = as fast as possible)."}
@@ -232,11 +245,13 @@ messages:
   - name: reset_sensor
     id: 0x86
     direction: host_to_device
+    size: {fixed: 0, max: 0}
     doc: Power-cycle and re-boot the sensor (download the image again); ACK or NACK with the failure.
     fields: []
 
   - name: get_status
     id: 0x87
     direction: host_to_device
+    size: {fixed: 0, max: 0}
     doc: Ask for STATUS.
     fields: []

@@ -64,6 +64,9 @@ def test_hash_ignores_docs_but_not_content(raw, tmp_path):
     renamed = copy.deepcopy(raw)
     renamed["messages"][0]["fields"][0]["name"] = "fw_version"
     assert _load(renamed, tmp_path).hash != base
+    size_only = copy.deepcopy(raw)
+    size_only["messages"][0]["size"] = {"fixed": 62, "max": 62}  # derived, not hashed
+    assert _load(size_only, tmp_path).hash == base
     unit = copy.deepcopy(raw)
     unit["messages"][1]["fields"][3]["unit"] = "ms"
     assert _load(unit, tmp_path).hash != base
@@ -95,6 +98,8 @@ def test_defaults_rendered_into_cpp():
     (lambda r: r["messages"][0]["fields"][0].update(type="u64"), "is not one of"),
     (lambda r: r["messages"][0].pop("doc"), "'doc' is a required property"),
     (lambda r: r["messages"][-3]["fields"][0].update(default=70000), "outside type u16"),
+    (lambda r: r["messages"][2]["fields"][0].update(type="u16"), "size says fixed 82 / max 82 bytes but the fields give fixed 83"),
+    (lambda r: r["messages"][0].pop("size"), "'size' is a required property"),
 ])
 def test_invalid_specs_are_refused_with_a_reason(raw, tmp_path, mutate, message):
     mutate(raw)

@@ -165,12 +165,14 @@ def max_encoded_len(raw_len: int) -> int:
 
 
 def canonical_bytes(raw: dict) -> bytes:
-    """The spec content that the schema hash covers: everything except ``doc`` texts,
-    as compact JSON with sorted keys (UTF-8)."""
+    """The spec content that the schema hash covers: everything except ``doc`` texts and the
+    messages' ``size`` declarations (derived from the fields, checked separately), as compact
+    JSON with sorted keys (UTF-8)."""
 
     def strip(node: Any) -> Any:
         if isinstance(node, dict):
-            return {k: strip(v) for k, v in node.items() if k != "doc"}
+            return {k: strip(v) for k, v in node.items()
+                    if k != "doc" and not (k == "size" and "fields" in node)}
         if isinstance(node, list):
             return [strip(v) for v in node]
         return node
@@ -261,7 +263,13 @@ def load_spec(spec_path: Path, schema_path: Path) -> Spec:
         enums[e["name"]] = Enum(e["name"], e["type"], e["doc"], vals)
     messages = []
     for m in raw["messages"]:
-        messages.append(Message(m["name"], m["id"], m["direction"], m["doc"], _build_fields(m, enums)))
+        msg = Message(m["name"], m["id"], m["direction"], m["doc"], _build_fields(m, enums))
+        declared = (m["size"]["fixed"], m["size"]["max"])
+        if declared != (msg.fixed_size, msg.max_size):
+            raise SpecError(
+                f"message {msg.name}: size says fixed {declared[0]} / max {declared[1]} bytes but the fields "
+                f"give fixed {msg.fixed_size} / max {msg.max_size}; fix the fields or the size")
+        messages.append(msg)
     if len({m.id for m in messages}) != len(messages):
         raise SpecError("two messages share an id")
     if len({m.name for m in messages}) != len(messages):
