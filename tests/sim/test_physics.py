@@ -60,10 +60,12 @@ def test_readings_do_not_depend_on_q1_to_q3_with_the_forearm_mount():
 def test_counts_are_integers_capped_at_24_bits_and_seeded():
     scene = SimScene(SimWorld(robot=False), zones="map1", n_side=8)
     plane = planar_target(0.06, albedo=1.0)
-    mean = scene.render_mean(HOME_Q, channels=(5,), objects=[plane], kilo_iterations=60000)
-    assert mean.max() > COUNT_CAP  # the expected value exceeds what the chip can hold
+    mean = scene.render_mean(HOME_Q, channels=(5,), objects=[plane], kilo_iterations=65535)
+    assert mean.max() > 0.8 * COUNT_CAP
+    mean = mean * 2.0  # beyond what a bin can hold
     counts = scene.sample(mean, 3, np.random.default_rng(1))
     assert counts.dtype == np.uint32 and counts.max() == COUNT_CAP
+    assert np.all(counts[..., :10] == np.round(counts[..., :10]))
     again = scene.sample(mean, 3, np.random.default_rng(1))
     np.testing.assert_array_equal(counts, again)
 

@@ -130,3 +130,19 @@ def test_near_range_loss_below_2p5cm(planar):
         near = n[(d >= 0.01) & (d <= 0.025)] / far
         print(f"{name}: near-range signal ≤ {near.max():.4f} of far range")
         assert near.max() < 0.01
+
+
+def test_all_nine_zones_within_factor_1p5_at_far_range():
+    real = load_uw_json(PATH)
+    d = real.ground_truth_m
+    sel = np.nonzero((d >= 0.3) & (d <= 0.4))[0][::3]
+    scene = SimScene(SimWorld(robot=False), zones="map1", n_side=16)
+    q = np.tile(HOME_Q, (len(sel), 1))
+    sim = scene.render_mean_rows(q, [planar_target(float(d[i])) for i in sel], channels=range(1, 10),
+                                 ambient=0)
+    tot_sim = sim.sum(-1).mean(0)
+    z = real.zones[sel].astype(float)
+    tot_real = (z - z[..., :10].mean(-1, keepdims=True)).sum(-1).mean(0)
+    ratio = tot_sim / tot_real
+    print(f"\nper-zone total sim/real at 0.30–0.40 m: {np.round(ratio, 2)}")
+    assert np.all((ratio > 1 / 1.5) & (ratio < 1.5))

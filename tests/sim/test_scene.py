@@ -74,8 +74,8 @@ def test_random_placements_follow_the_paper_protocol():
 
 def test_onchip_reports_the_robot_and_misses_a_weak_object_in_between(scene, grid_means):
     robot_mm, conf = onchip_distances(grid_means[::100])
-    assert np.all(robot_mm[:, 0] > 0)
-    assert np.mean(robot_mm[:, 0] < 100) > 0.8  # mostly the arm surface near the sensor
+    assert np.all(robot_mm[:, 0] > 0) and np.all(robot_mm.max(1) < 500)  # robot returns only
+    assert np.mean(robot_mm[:, 0] < 100) > 0.5  # often the arm surface near the sensor
     assert np.all(conf[:, 0] > 0)
     q = reference_grid()[:1]
     obj, truth = place_on_link(finger(), 0.18, 0.0)

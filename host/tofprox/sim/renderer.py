@@ -25,7 +25,7 @@ from tofprox.sim.materials import brdf_colocated
 from tofprox.sim.parts import Part
 from tofprox.sim.pulse import FINE, range_to_bin
 
-__all__ = ["Radiometry", "RaySet", "overlap", "ambient_shadow", "cast_transients"]
+__all__ = ["Radiometry", "RaySet", "overlap", "illumination", "ambient_shadow", "cast_transients"]
 
 
 @dataclass(frozen=True)
@@ -41,6 +41,12 @@ class Radiometry:
     near_cut_r0, near_cut_power:
         Extra factor 1 / (1 + (r1 / r)^k) on O(r) that empties the zone below ≈2.5 cm
         [M, refitted on the planar set at 2–6.5 cm; ≈1 beyond 7 cm].
+    illum_power, illum_centre:
+        Illumination × receiver-vignetting profile: each ray's signal × cos^p(angle to the
+        profile's centre), centre as (x, y) angles in rad like the zone table. [M] fitted to
+        the nine zones' far-range (0.30–0.40 m) signal ratios on the planar set: corner zones
+        get ≈1/3 of the centre zone, as measured (uniform illumination would give ≈1). Set
+        ``illum_power=0`` for a flat profile.
     shadow_r0, shadow_power:
         Ambient seen by a ray that hits a surface at r is × 1 / (1 + (r_s / r)^p_s): the sensor
         shadows the surface it is close to [M, planar set pre-peak DC at 3.5–40 cm]; it replaces
@@ -56,6 +62,8 @@ class Radiometry:
     overlap_power: float = 2.74
     near_cut_r0: float = 0.036
     near_cut_power: float = 7.15
+    illum_power: float = 32.9
+    illum_centre: tuple[float, float] = (-0.021, -0.061)
     shadow_r0: float = 0.089
     shadow_power: float = 3.46
     room_albedo: float = 0.5
@@ -67,6 +75,16 @@ def overlap(r: np.ndarray, radiometry: Radiometry = Radiometry()) -> np.ndarray:
     r = np.maximum(np.asarray(r, dtype=float), 1e-6)
     return 1.0 / ((1.0 + (radiometry.overlap_r0 / r) ** radiometry.overlap_power)
                   * (1.0 + (radiometry.near_cut_r0 / r) ** radiometry.near_cut_power))
+
+
+def illumination(dirs: np.ndarray, radiometry: Radiometry = Radiometry()) -> np.ndarray:
+    """Relative emitter intensity along unit ray directions ``dirs`` (R, 3) in the sensor frame."""
+    if radiometry.illum_power == 0:
+        return np.ones(len(dirs))
+    cx, cy = radiometry.illum_centre
+    c = np.array([np.tan(cx), np.tan(cy), 1.0])
+    c /= np.linalg.norm(c)
+    return np.clip(dirs @ c, 0.0, 1.0) ** radiometry.illum_power
 
 
 def ambient_shadow(r: np.ndarray, radiometry: Radiometry = Radiometry()) -> np.ndarray:
@@ -176,7 +194,7 @@ def cast_transients(parts: list[Part], poses: list[np.ndarray], n_batch: int, ra
         best_geom.append((hit, rot))
     hit_any = np.isfinite(best_t)
     r = np.where(hit_any, best_t, 1.0)
-    lam = radiometry.k0 * best_lam * overlap(r, radiometry) * rays.domega
+    lam = radiometry.k0 * best_lam * overlap(r, radiometry) * rays.domega * illumination(rays.dirs, radiometry)
     if radiometry.nlos_gain > 0:
         extra_lam, extra_range = _three_bounce(parts, poses, best_t, best_part, best_geom, rays, radiometry)
     else:
@@ -288,7 +306,8 @@ def _three_bounce(parts, poses, best_t, best_part, best_geom, rays, radiometry):
     ok = np.isfinite(t2_best)
     total = best_t + np.where(ok, t2_best, 0.0)
     lam = radiometry.k0 * radiometry.nlos_gain * rho_s ** 2 * rho_best * cos_best \
-        * overlap(np.where(ok, total, 1.0), radiometry) * rays.domega / np.where(ok, total, 1.0) ** 2
+        * overlap(np.where(ok, total, 1.0), radiometry) * rays.domega * illumination(rays.dirs, radiometry) \
+        / np.where(ok, total, 1.0) ** 2
     lam_out = np.where(ok, lam, 0.0)
     range_out = np.where(ok, total, np.nan)  # path 2·(r1 + r2) ↔ one-way range r1 + r2
     return lam_out, range_out
