@@ -148,18 +148,16 @@ def run_demo(out: Path, n_frames: int = 20, seed: int = 0, quick: bool = False) 
     false_pos = sum(r["distance_m"] is not None for r in robot_only)
     rows = []
     example = None
+    print(f"{'true (m)':>9}  detected in 3 frames (m)")
     for d in np.arange(0.40, 0.049, -0.025):
         obj, truth = place_on_link(finger(), distance=float(d), proximity=0.0)
         b.world.set_objects([obj])
-        for rec in take(3):
-            rows.append((truth, rec["distance_m"]))
-            if example is None and rec["distance_m"] is not None and truth < 0.25:
-                example = (proc.last, truth)
+        got = [rec["distance_m"] for rec in take(3)]
+        rows.extend((truth, g) for g in got)
+        if example is None and any(g is not None for g in got) and truth < 0.25:
+            example = (proc.last, truth)
+        print(f"{truth:9.3f}  " + "  ".join("  none" if g is None else f"{g:6.3f}" for g in got))
     b.world.clear_objects()
-    print(f"{'true (m)':>9} {'detected (m)':>13} {'error (mm)':>11}")
-    for truth, det in rows:
-        err = "" if det is None else f"{(det - truth) * 1000:+.0f}"
-        print(f"{truth:9.3f} {('none' if det is None else f'{det:.3f}'):>13} {err:>11}")
     hits = [(t, d) for t, d in rows if d is not None]
     mae = float(np.mean([abs(d - t) for t, d in hits])) if hits else float("nan")
     summary = {"poses": grid.n_poses, "sweep_wall_s": round(t_sweep, 1),
@@ -168,7 +166,7 @@ def run_demo(out: Path, n_frames: int = 20, seed: int = 0, quick: bool = False) 
 
     eprint("[5/5] plot")
     png = out / "demo.png"
-    _plot(png, rows, example, model)
+    _plot(png, rows, example, model, detector)
     summary["png"] = str(png)
     summary["total_wall_s"] = round(time.monotonic() - t_start, 1)
     print(f"robot only: {false_pos} of {len(robot_only)} frames with a (false) detection; "
@@ -178,7 +176,7 @@ def run_demo(out: Path, n_frames: int = 20, seed: int = 0, quick: bool = False) 
     return summary
 
 
-def _plot(png: Path, rows, example, model) -> None:
+def _plot(png: Path, rows, example, model, detector) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -202,7 +200,7 @@ def _plot(png: Path, rows, example, model) -> None:
         from tofprox.liveplot import draw_frame
 
         (hist, q, detection), t = example
-        draw_frame(ax, model, hist, q, detection)
+        draw_frame(ax, model, detector, hist, q, detection)
         ax.set_title(f"one frame, finger at {t:.2f} m")
     fig.tight_layout()
     fig.savefig(png, dpi=110)

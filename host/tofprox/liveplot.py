@@ -1,0 +1,100 @@
+# SPDX-License-Identifier: MIT
+"""Plots of one frame's detection: histogram, expected band μ ± 3σ, flagged bins, distance.
+
+:func:`draw_frame` draws into any matplotlib Axes (the demo's PNG uses it with Agg);
+:class:`LivePlot` redraws it for ``live --plot`` / ``replay --plot`` (needs a display).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from tofprox.errors import ConfigError
+
+__all__ = ["frame_view", "draw_frame", "LivePlot"]
+
+
+def frame_view(model: Any, detector: Any, hist: np.ndarray, q: np.ndarray, detection: Any) -> dict:
+    """The arrays to plot for one frame, in the detector's (preprocessed) units.
+
+    Returns a dict with ``bins`` (bin indices), ``observed`` (preprocessed histogram),
+    ``mu``, ``sigma`` (√V), ``flagged`` (bool, p < t) and ``distance_m``.
+    """
+    view = detector.explain(hist, q) if hasattr(detector, "explain") else None
+    if view is None:
+        raise ConfigError("this detector cannot explain a frame for plotting")
+    out = {k: np.asarray(view[k]) for k in ("bins", "observed", "mu", "var", "p")}
+    out["sigma"] = np.sqrt(out.pop("var"))
+    out["flagged"] = out["p"] < float(view.get("t", 0.001))
+    out["distance_m"] = None if detection is None else getattr(detection, "distance_m", None)
+    out["bin_to_m"] = view.get("bin_to_m")
+    return out
+
+
+def draw_frame(ax, model: Any, detector: Any, hist: np.ndarray, q: np.ndarray,
+               detection: Any) -> None:
+    """Draw one frame's histogram, expected band μ ± 3σ, flagged bins and detected distance."""
+    v = frame_view(model, detector, hist, q, detection)
+    b = v["bins"]
+    ax.fill_between(b, v["mu"] - 3 * v["sigma"], v["mu"] + 3 * v["sigma"], step="mid",
+                    color="tab:blue", alpha=0.25, label="expected μ ± 3σ (robot only)")
+    ax.step(b, v["mu"], where="mid", color="tab:blue", lw=1)
+    ax.step(b, v["observed"], where="mid", color="k", lw=1.2, label="observed")
+    if np.any(v["flagged"]):
+        ax.plot(b[v["flagged"]], v["observed"][v["flagged"]], "s", color="tab:orange", ms=3,
+                label="flagged bins (p < t)")
+    d = v["distance_m"]
+    if d is not None and v["bin_to_m"] is not None:
+        slope, intercept = v["bin_to_m"]
+        ax.axvline((d - intercept) / slope, color="tab:red", lw=1.5,
+                   label=f"detected {d * 100:.1f} cm")
+    ax.set_xlabel("bin")
+    ax.set_ylabel("preprocessed counts")
+    ax.legend(loc="upper right", fontsize=8)
+
+
+class LivePlot:
+    """An interactive window redrawn (at most ``max_hz`` times a second) as records arrive.
+
+    Parameters
+    ----------
+    model:
+        The reference model.
+    processor:
+        The :class:`tofprox.live.LiveProcessor`; its ``last`` frame is drawn.
+    """
+
+    def __init__(self, model: Any, processor: Any, max_hz: float = 5.0) -> None:
+        import matplotlib.pyplot as plt
+
+        if "agg" in plt.get_backend().lower():
+            raise ConfigError("--plot needs a display, but matplotlib uses the non-interactive "
+                              f"{plt.get_backend()!r} backend",
+                              "run on a desktop session (DISPLAY set) or set MPLBACKEND=TkAgg; "
+                              "the JSON lines work without --plot")
+        self.plt = plt
+        self.model = model
+        self.processor = processor
+        self.period = 1.0 / max_hz
+        self._last_draw = 0.0
+        plt.ion()
+        self.fig, self.ax = plt.subplots(figsize=(8, 4))
+
+    def update(self, record: dict) -> None:
+        now = time.monotonic()
+        if now - self._last_draw < self.period or self.processor.last is None:
+            return
+        hist, q, det = self.processor.last
+        if q is None:
+            return
+        self._last_draw = now
+        self.ax.clear()
+        draw_frame(self.ax, self.model, self.processor.detector, hist, q, det)
+        d = record.get("distance_m")
+        self.ax.set_title(f"seq {record['seq']}: " + ("no object" if d is None else
+                                                      f"object at {d * 100:.1f} cm"))
+        self.fig.canvas.draw_idle()
+        self.plt.pause(0.001)
