@@ -163,3 +163,26 @@ def test_unwrapper_handles_wrap_and_slight_disorder():
     assert u(0x10) == 2**32 + 0x10
     assert u(0xFFFFFFF0) == 0xFFFFFFF0  # slightly earlier than the latest, before the wrap
     assert u(0x20) == 2**32 + 0x20
+
+
+def test_info_command_over_pty(pty_device, capsys):
+    from tofprox.cli import main
+
+    _, path = pty_device()
+    assert main(["info", "--port", path]) == 0
+    out = capsys.readouterr().out
+    assert "boot counter:      42" in out and "compatible:        yes" in out
+    _, bad = pty_device(schema_hash=SCHEMA_HASH ^ 0xFF)
+    assert main(["info", "--port", bad]) == 1
+    cap = capsys.readouterr()
+    assert "firmware version:  0.1.0" in cap.out  # shown before refusing
+    assert "schema hash" in cap.err and "flash firmware" in cap.err
+
+
+def test_stream_command_over_pty(pty_device, capsys):
+    from tofprox.cli import main
+
+    _, path = pty_device(n_frames=3)
+    assert main(["stream", "--port", path, "--count", "3"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 3 and "peak bin 80" in lines[0]
