@@ -40,6 +40,9 @@ MARKER = bytes([0x09, 0x12, 0x56, 0x34])
 MARKER_OFFSET = 0x24
 MIN_SIZE = MARKER_OFFSET + 8
 MAX_SIZE = 0xFFFF  # ADDR_RAM carries 16 address bits
+# Flash left for the image on the Pro Micro (28672 B) next to the current firmware code, as
+# measured by tools/check.d/40-firmware-avr ("largest ams image that fits").
+PROMICRO_IMAGE_BUDGET = 6700
 
 
 class ImageError(Exception):
@@ -156,6 +159,9 @@ def check_image(image: bytes) -> list[str]:
                              "truncated or padded file")
     else:
         warnings.append("no 09 12 56 34 marker at 0x24 (every public image has one): check the file")
+    if len(image) > PROMICRO_IMAGE_BUDGET:
+        warnings.append(f"{len(image)} bytes: more than the ~{PROMICRO_IMAGE_BUDGET} B of Pro Micro flash left next to "
+                        "the firmware; `pio run` will report the overflow (use a smaller patch, e.g. 2.4-2.6 KB)")
     return warnings
 
 

@@ -330,7 +330,7 @@ void Emulator::tick() {
     const bool select_ok = !opt_.remap_needs_powerup_select || (enable_ & 0x30) == 0x20;
     if (ram_high_ > 0 && select_ok) {
       mode_ = Mode::kApp;
-      enable_ = 0x61;
+      enable_ = opt_.enable_after_remap;
       cmd_stat_ = 0;
       defaultCommonPage();
       window_kind_ = Window::kNone;

@@ -41,6 +41,9 @@ struct Options {
   /// DS reading: RAMREMAP_RESET starts the app only if ENABLE powerup_select == 2 (else the
   /// bootloader restarts). Default: the ams-driver reading (remap always starts the app).
   bool remap_needs_powerup_select = false;
+  /// ENABLE after a successful remap: 0x61 per AN §2.4.1; 0x41 models a chip that keeps
+  /// powerup_select at 0 (the driver must still accept APPID 0x03).
+  uint8_t enable_after_remap = 0x61;
   bool stale_enable_read = true;       ///< first ENABLE read after a write returns the old value
   bool require_full_packet_read = true;
   // Timing, µs

@@ -74,6 +74,7 @@ struct Counters {
   uint16_t tid_gaps = 0;
   uint16_t downloads = 0;            ///< successful image downloads
   uint16_t recoveries = 0;           ///< recover() calls that brought the sensor back
+  uint16_t enable_not_61 = 0;        ///< app came up with ENABLE != 0x61 (AN expects 0x61)
 };
 
 /// What the last failure was about (detail words of ERROR frames).

@@ -97,7 +97,10 @@ Status Tmf8820::waitAppRunning() {
     Status s = readReg(reg::kAppId, id);
     if (s == Status::kOk) s = readReg(reg::kEnable, en);
     if (s == Status::kOk) s = readReg(reg::kEnable, en);  // double read, as after pon
-    if (s == Status::kOk && id == appid::kMeasurementApp && en == enable::kAppRunning) {
+    // APPID 0x03 is decisive. AN §2.4.1 says ENABLE then reads 0x61; a chip that keeps
+    // powerup_select at 0 (0x41) still runs the app, so only cpu_ready is required here.
+    if (s == Status::kOk && id == appid::kMeasurementApp && (en & enable::kCpuReady)) {
+      if (en != enable::kAppRunning) ++counters_.enable_not_61;
       return Status::kOk;
     }
     if (expired(t0, timeouts_.app_start_us)) {

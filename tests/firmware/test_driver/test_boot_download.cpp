@@ -101,6 +101,16 @@ TEST_CASE("DS reading: remap needs powerup_select 2 -> the driver's AN 2.4.1 fal
   CHECK(rig.emu.peek(0xE0) == 0x61);
 }
 
+TEST_CASE("other reading: ENABLE stays 0x41 after the remap, APPID 0x03 is accepted and counted") {
+  tmf8820emu::Options o;
+  o.enable_after_remap = 0x41;
+  Rig rig(o);
+  REQUIRE(rig.drv.begin(rig.image) == Status::kOk);
+  CHECK(rig.emu.appRunning());
+  CHECK(rig.drv.counters().enable_not_61 == 1);
+  REQUIRE(rig.drv.configure(Rig::dumpConfig()) == Status::kOk);
+}
+
 TEST_CASE("no image and an inconsistent image are refused before touching the bootloader") {
   Rig rig;
   tmf8820::MemoryImage none(nullptr, 0);
