@@ -27,6 +27,7 @@ Batch API for sweeps and evaluation::
     caps = scene.render_captures(q_batch, objects_rows, n_frames, rng, ambient=..., power=...,
                                  three_bounce=False)       # counts, mean, onchip_mm, onchip_confidence
     dist_mm, conf = onchip_distances(counts)               # (..., 2) on-chip style results
+    mean = scene.render_posed(world_parts, sensor_poses)   # explicit sensor poses, no robot
     power = PowerState.draw(rng)                           # a power-up (gain, shift, crosstalk)
 
 Channels: 0 = reference, 1..9 = zones of the 3x3 map (zone index i ↔ channel i + 1).

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["T_MIN", "Hit", "Sphere", "Cylinder", "Capsule", "Disk", "Box"]
+__all__ = ["T_MIN", "Hit", "Sphere", "Cylinder", "Capsule", "Disk", "Box", "Mesh"]
 
 #: Smallest accepted hit distance (m): rejects self-hits of secondary rays.
 T_MIN = 1e-6
@@ -197,3 +197,47 @@ class Box:
         np.put_along_axis(n, axis[..., None], sign[..., None], axis=-1)
         tangent = np.roll(np.abs(n), 1, axis=-1)
         return Hit(t, n, tangent)
+
+
+@dataclass(frozen=True, eq=False)
+class Mesh:
+    """Triangle mesh, ``triangles`` (T, 3, 3) vertices in m in the local frame (Möller–Trumbore)."""
+
+    triangles: np.ndarray
+
+    def intersect(self, o: np.ndarray, d: np.ndarray) -> Hit:
+        tri = np.asarray(self.triangles, dtype=float)
+        v0, e1, e2 = tri[:, 0], tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
+        o, d = np.broadcast_arrays(o, d)
+        shape = o.shape[:-1]
+        o2, d2 = o.reshape(-1, 1, 3), d.reshape(-1, 1, 3)
+        p = np.cross(d2, e2)
+        det = np.sum(e1 * p, axis=-1)
+        ok = np.abs(det) > 1e-14
+        inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+        s = o2 - v0
+        u = np.sum(s * p, axis=-1) * inv
+        qv = np.cross(s, e1)
+        v = np.sum(d2 * qv, axis=-1) * inv
+        t = np.sum(e2 * qv, axis=-1) * inv
+        ok &= (u >= 0) & (v >= 0) & (u + v <= 1) & (t > T_MIN)
+        t = np.where(ok, t, np.inf)
+        k = np.argmin(t, axis=1)
+        t_best = t[np.arange(len(t)), k]
+        n = np.cross(e1, e2)
+        n = n / np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-300)
+        n_hit = n[k]
+        facing = np.sum(n_hit * d.reshape(-1, 3), axis=-1) > 0
+        n_hit = np.where(facing[:, None], -n_hit, n_hit)
+        return Hit(t_best.reshape(shape), n_hit.reshape(shape + (3,)), _any_perpendicular(n_hit).reshape(shape + (3,)))
+
+    @staticmethod
+    def from_stl(path) -> "Mesh":
+        """Read a binary STL file (vertices taken as metres)."""
+        data = open(path, "rb").read()
+        count = int(np.frombuffer(data[80:84], "<u4")[0])
+        rec = np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)), ("attr", "<u2")])
+        if len(data) < 84 + rec.itemsize * count:
+            raise ValueError(f"{path}: truncated or ASCII STL ({len(data)} bytes for {count} triangles)")
+        tris = np.frombuffer(data[84:84 + rec.itemsize * count], dtype=rec)["v"].astype(float)
+        return Mesh(tris)

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tofprox.interfaces import N_BINS
-from tofprox.sim.geometry import Box, Capsule, Cylinder, Disk, Sphere
+from tofprox.sim.geometry import Box, Capsule, Cylinder, Disk, Mesh, Sphere
 from tofprox.sim.materials import brdf_colocated
 from tofprox.sim.parts import Part
 from tofprox.sim.pulse import FINE, range_to_bin
@@ -222,6 +222,10 @@ def _bounding_sphere(shape) -> tuple[np.ndarray, float]:
         return np.zeros(3), shape.radius
     if isinstance(shape, Box):
         return np.zeros(3), float(np.linalg.norm(shape.size) / 2)
+    if isinstance(shape, Mesh):
+        v = np.asarray(shape.triangles).reshape(-1, 3)
+        centre = (v.min(0) + v.max(0)) / 2
+        return centre, float(np.linalg.norm(v - centre, axis=1).max())
     raise TypeError(f"no bounding sphere for {type(shape).__name__}")
 
 

@@ -320,6 +320,32 @@ class SimScene:
                 tr[idx], aw[idx] = self._cast(parts, poses, len(idx), rays, radiometry, channels)
         return self._counts(tr, aw, channels, power, ambient, kilo_iterations)
 
+    def render_posed(self, parts: list[Part], sensor_poses: np.ndarray, channels: Sequence[int] = (DETECTION_CHANNEL,),
+                     *, power: PowerState = PowerState(), ambient="dim_led",
+                     kilo_iterations: int = 4000) -> np.ndarray:
+        """Expected counts ``(N, C, 128)`` of world-frame ``parts`` seen from explicit sensor poses.
+
+        For scenes without the robot (e.g. the LCSPCData tabletop captures): ``sensor_poses``
+        ``(N, 4, 4)`` are world poses of the sensor frame (+z = boresight); every part must
+        have parent ``"world"``.
+        """
+        poses = np.asarray(sensor_poses, dtype=float)
+        if poses.ndim != 3 or poses.shape[1:] != (4, 4):
+            raise ValueError(f"sensor_poses must be (N, 4, 4), got {poses.shape}")
+        if any(p.parent != WORLD for p in parts):
+            raise ValueError("render_posed takes world-frame parts only (parent 'world')")
+        channels = tuple(int(c) for c in channels)
+        sensor_from_world = np.linalg.inv(poses)
+        rays = self.ray_set(channels)
+        out_tr, out_aw = [], []
+        for start in range(0, len(poses), self.chunk):
+            sub = sensor_from_world[start:start + self.chunk]
+            tr, aw = self._cast(parts, [sub @ p.pose for p in parts], len(sub), rays, self.radiometry, channels)
+            out_tr.append(tr)
+            out_aw.append(aw)
+        return self._counts(np.concatenate(out_tr), np.concatenate(out_aw), channels, power, ambient,
+                            kilo_iterations)
+
     @staticmethod
     def sample(mean: np.ndarray, n_frames: int, rng: np.random.Generator) -> np.ndarray:
         """Integer frames ``(N, n_frames, ...)`` (uint32, Poisson, 24-bit cap) of means ``(N, ...)``."""
