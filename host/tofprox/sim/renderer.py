@@ -116,9 +116,11 @@ class RaySet:
 
 
 def _intersect_part(part: Part, sensor_from_part: np.ndarray, dirs: np.ndarray, origins=None):
-    """Hit distance, λ factor (without O, dΩ) and local geometry for one part.
+    """Hit distance, λ factor (without k0, O, dΩ) and local geometry for one part.
 
-    Returns (t, lam, hit) with shapes (M, R) where M = batch of poses (1 if static).
+    Returns ``(t, lam, hit, d_local, o_local, rot)``: t and lam ``(M, R)`` (M = poses, or
+    ``(R,)`` for a static part), the :class:`Hit`, the rays in the part frame and the
+    sensor→part rotation.
     """
     part_from_sensor = np.linalg.inv(sensor_from_part)
     rot = part_from_sensor[..., :3, :3]

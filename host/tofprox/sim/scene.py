@@ -53,13 +53,21 @@ def zone_layout(name: str = "paper") -> dict[int, ZoneSpec]:
     return zones
 
 
+def _shape_key(shape) -> str:
+    """Exact identity of a primitive's geometry (meshes by their vertex bytes)."""
+    tris = getattr(shape, "triangles", None)
+    if tris is not None:
+        return "Mesh:" + hashlib.sha1(np.ascontiguousarray(tris, dtype=float).tobytes()).hexdigest()
+    return repr(shape)
+
+
 def _objects_key(objects) -> str:
     h = hashlib.sha1()
     for obj in objects:
         h.update(obj.name.encode())
         h.update(obj.parent.encode())
         h.update(np.ascontiguousarray(obj.pose).tobytes())
-        h.update(repr([(p.shape, p.material, p.pose.tobytes()) for p in obj.parts]).encode())
+        h.update(repr([(_shape_key(p.shape), p.material, p.pose.tobytes()) for p in obj.parts]).encode())
     return h.hexdigest()
 
 
@@ -301,7 +309,7 @@ class SimScene:
             rows.append([p for o in objs for p in o.scene_parts()])
         groups: dict = {}
         for i, parts in enumerate(rows):
-            key = tuple((repr(p.shape), p.material, p.parent) for p in parts)
+            key = tuple((_shape_key(p.shape), p.material, p.parent) for p in parts)
             groups.setdefault(key, []).append(i)
         n = len(q_batch)
         tr = np.zeros((n, len(channels), N_BINS * FINE))
