@@ -160,3 +160,15 @@ def test_kde_ambient_estimate_tracks_the_post_peak_dc():
     post = np.repeat(mean[:, 60:81].mean(1), 4)
     assert np.all(post < 0.85 * pre)  # pile-up lowers the DC after the return
     assert np.median(np.abs(modes - post)) < np.median(np.abs(modes - pre))
+
+
+def test_bad_inputs_are_refused():
+    scene = SimScene(SimWorld(), n_side=4)
+    with pytest.raises(ValueError, match="non-finite"):
+        scene.render_mean(np.full(6, np.nan))
+    with pytest.raises(ValueError, match="no zone"):
+        scene.render_mean(HOME_Q, channels=(11,))
+    with pytest.raises(ValueError, match="ambient"):
+        scene.render_mean(HOME_Q, ambient="sunlight")
+    with pytest.raises(ValueError, match="kilo_iterations"):
+        scene.render_mean(HOME_Q, kilo_iterations=0)

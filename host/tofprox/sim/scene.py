@@ -209,8 +209,10 @@ class SimScene:
         (channel 0 entries are zero: the reference channel has no scene rays).
         """
         q_batch = np.atleast_2d(np.asarray(q_batch, dtype=float))
-        if q_batch.shape[-1] != 6:
+        if q_batch.ndim != 2 or q_batch.shape[-1] != 6:
             raise ValueError(f"q_batch must be (N, 6) rad, got {q_batch.shape}")
+        if not np.all(np.isfinite(q_batch)):
+            raise ValueError("q_batch holds non-finite joint angles")
         channels = tuple(int(c) for c in channels)
         objs = self.world.objects if objects is None else tuple(objects)
         base_key = (channels, _objects_key(objs), self.world.version if objects is None else -1,
