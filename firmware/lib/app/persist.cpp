@@ -18,19 +18,6 @@ uint32_t getLe(const uint8_t* p, uint8_t n) {
   return v;
 }
 
-// CRC over storage bytes without a RAM copy of the record.
-uint32_t storageCrc(Storage& st, uint16_t addr, uint16_t len) {
-  uint32_t crc = tofproto::kCrc32Init;
-  uint8_t buf[16];
-  for (uint16_t off = 0; off < len;) {
-    const uint16_t left = static_cast<uint16_t>(len - off);
-    const uint16_t n = left < sizeof(buf) ? left : static_cast<uint16_t>(sizeof(buf));
-    st.read(static_cast<uint16_t>(addr + off), buf, n);
-    crc = tofproto::crc32Update(crc, buf, n);
-    off = static_cast<uint16_t>(off + n);
-  }
-  return tofproto::crc32Final(crc);
-}
 }  // namespace
 
 uint32_t bumpBootCounter(Storage& storage) {
@@ -56,10 +43,12 @@ bool loadStoredCalibration(Storage& storage, uint32_t serial, uint8_t spad_map, 
     return false;
   }
   uint8_t crc_b[4];
+  storage.read(static_cast<uint16_t>(kCalRecordAddr + sizeof(head)), out, tmf8820::kCalibrationBytes);
   storage.read(static_cast<uint16_t>(kCalRecordAddr + kCalRecordBytes - 4), crc_b, 4);
-  if (storageCrc(storage, kCalRecordAddr, kCalRecordBytes - 4) != getLe(crc_b, 4)) return false;
-  storage.read(static_cast<uint16_t>(kCalRecordAddr + 10), out, tmf8820::kCalibrationBytes);
-  return true;
+  const uint32_t crc = tofproto::crc32Final(
+      tofproto::crc32Update(tofproto::crc32Update(tofproto::kCrc32Init, head, sizeof(head)), out,
+                            tmf8820::kCalibrationBytes));
+  return crc == getLe(crc_b, 4);
 }
 
 void storeCalibration(Storage& storage, uint32_t serial, uint8_t spad_map, uint8_t range_mode,
@@ -70,10 +59,13 @@ void storeCalibration(Storage& storage, uint32_t serial, uint8_t spad_map, uint8
   putLe(head + 4, serial, 4);
   head[8] = spad_map;
   head[9] = range_mode;
-  storage.write(kCalRecordAddr, head, sizeof(head));
-  storage.write(static_cast<uint16_t>(kCalRecordAddr + 10), cal, tmf8820::kCalibrationBytes);
   uint8_t crc_b[4];
-  putLe(crc_b, storageCrc(storage, kCalRecordAddr, kCalRecordBytes - 4), 4);
+  putLe(crc_b,
+        tofproto::crc32Final(tofproto::crc32Update(
+            tofproto::crc32Update(tofproto::kCrc32Init, head, sizeof(head)), cal, tmf8820::kCalibrationBytes)),
+        4);
+  storage.write(kCalRecordAddr, head, sizeof(head));
+  storage.write(static_cast<uint16_t>(kCalRecordAddr + sizeof(head)), cal, tmf8820::kCalibrationBytes);
   storage.write(static_cast<uint16_t>(kCalRecordAddr + kCalRecordBytes - 4), crc_b, 4);
 }
 

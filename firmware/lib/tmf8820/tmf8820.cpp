@@ -4,7 +4,16 @@
 // tmf8820_download.cpp, the measurement loop in tmf8820_measure.cpp.
 #include "tmf8820.h"
 
+#include <string.h>
+
 namespace tmf8820 {
+
+Tmf8820::Tmf8820(I2cBus& bus, Clock& clock, uint8_t addr7) : bus_(bus), clock_(clock), addr_(addr7) {
+  memset(&counters_, 0, sizeof(counters_));
+  memset(&diag_, 0, sizeof(diag_));
+}
+
+void Tmf8820::clearCounters() { memset(&counters_, 0, sizeof(counters_)); }
 
 Status Tmf8820::count(Status s) {
   switch (s) {
@@ -73,8 +82,8 @@ Status Tmf8820::powerUp() {
     if (s != Status::kOk) return s;
     diag_.enable = en;
     if (en & enable::kCpuReady) return Status::kOk;
-    if (expired(t0, timeouts_.cpu_ready_us)) return Status::kCpuReadyTimeout;
-    clock_.delayMicros(timeouts_.poll_interval_us);
+    if (expired(t0, timeout::kCpuReadyUs)) return Status::kCpuReadyTimeout;
+    clock_.delayMicros(timeout::kPollIntervalUs);
   }
 }
 
@@ -142,12 +151,12 @@ Status Tmf8820::appCommand(uint8_t command, uint32_t timeout_us, bool accepted_i
       return Status::kCommandError;
     }
     if (expired(t0, timeout_us)) return Status::kCommandTimeout;
-    clock_.delayMicros(timeouts_.poll_interval_us);
+    clock_.delayMicros(timeout::kPollIntervalUs);
   }
 }
 
 Status Tmf8820::loadPage(uint8_t command, uint8_t cid) {
-  Status s = appCommand(command, timeouts_.command_us);
+  Status s = appCommand(command, timeout::kCommandUs);
   if (s != Status::kOk) return s;
   uint8_t h[4];
   s = readRegs(reg::kWindow, h, 4);
@@ -163,7 +172,7 @@ Status Tmf8820::setShortRange(bool short_range) {
   const uint8_t want = short_range ? cmd::kShortRange : cmd::kLongRange;
   // Patches without the handler may answer "unknown command"; ACTIVE_RANGE is the truth
   // (0x00 = unsupported), so a command error is not reported by itself.
-  const Status s = appCommand(want, timeouts_.range_switch_us);
+  const Status s = appCommand(want, timeout::kRangeSwitchUs);
   if (s != Status::kOk && s != Status::kCommandError) return s;
   uint8_t active = 0;
   const Status r = readReg(reg::kActiveRange, active);
@@ -189,7 +198,7 @@ Status Tmf8820::configure(const MeasureConfig& cfg) {
     if (s == Status::kOk) s = writeReg(page::kHistDump, dump);
   }
   if (s != Status::kOk) return s;
-  s = appCommand(cmd::kWriteConfigPage, timeouts_.write_config_us);
+  s = appCommand(cmd::kWriteConfigPage, timeout::kWriteConfigUs);
   if (s != Status::kOk) return s;
   period_ms_ = cfg.period_ms;
   kilo_iterations_ = cfg.kilo_iterations;
@@ -217,7 +226,7 @@ Status Tmf8820::factoryCalibrate(const MeasureConfig& cfg, uint8_t cal_out[kCali
   cal_cfg.hist_dump = false;
   Status s = configure(cal_cfg);
   if (s != Status::kOk) return s;
-  s = appCommand(cmd::kFactoryCalibration, timeouts_.calibration_us);
+  s = appCommand(cmd::kFactoryCalibration, timeout::kCalibrationUs);
   if (s == Status::kCommandError) return Status::kCalibrationFailed;
   if (s != Status::kOk) return s;
   s = loadPage(cmd::kLoadFactoryCalib, page::kCidFactoryCalib);
@@ -236,7 +245,7 @@ Status Tmf8820::loadCalibration(const uint8_t cal[kCalibrationBytes]) {
   if (s != Status::kOk) return s;
   s = writeRegs(reg::kWindowData, cal, kCalibrationBytes);
   if (s != Status::kOk) return s;
-  return appCommand(cmd::kWriteConfigPage, timeouts_.write_config_us);
+  return appCommand(cmd::kWriteConfigPage, timeout::kWriteConfigUs);
 }
 
 Status Tmf8820::start() {
@@ -248,7 +257,7 @@ Status Tmf8820::start() {
   if (s == Status::kOk) s = writeReg(reg::kIntEnable, static_cast<uint8_t>(enab | intr::kMeasureMask));
   if (s != Status::kOk) return s;
   uint8_t st = 0;
-  s = appCommand(cmd::kMeasure, timeouts_.command_us, true, &st);
+  s = appCommand(cmd::kMeasure, timeout::kCommandUs, true, &st);
   if (s == Status::kCommandError) return Status::kNotAccepted;
   if (s != Status::kOk) return s;
   if (st != stat::kAccepted) return Status::kNotAccepted;
@@ -259,7 +268,7 @@ Status Tmf8820::start() {
 }
 
 Status Tmf8820::stop() {
-  Status s = appCommand(cmd::kStop, timeouts_.command_us);
+  Status s = appCommand(cmd::kStop, timeout::kCommandUs);
   if (s != Status::kOk) return s;
   measuring_ = false;
   return writeReg(reg::kIntStatus, 0xFF);

@@ -59,61 +59,61 @@ struct CaptureTiming {
   uint32_t read_us = 0;   ///< last histogram packet read
 };
 
-/// Separate failure counters (house-style §6); never reset except by clearCounters().
+/// Separate failure counters (house-style §6); zeroed by the driver's constructor and
+/// clearCounters() only (no member initialisers: they cost flash on the AVR).
 struct Counters {
-  uint16_t i2c_nack = 0;
-  uint16_t i2c_timeout = 0;
-  uint16_t i2c_bus_error = 0;
-  uint16_t bootloader_checksum = 0;  ///< command frames refused with the checksum status
-  uint16_t chunk_retries = 0;        ///< W_RAM chunks re-sent
-  uint16_t command_errors = 0;       ///< app command error status
-  uint16_t command_warnings = 0;     ///< app command finished with a warning status 0x0A-0x0D
-  uint16_t bootloader_errors = 0;    ///< bootloader error status other than the checksum one
-  uint16_t interrupt_timeouts = 0;
-  uint16_t packet_header_errors = 0;
-  uint16_t tid_gaps = 0;
-  uint16_t downloads = 0;            ///< successful image downloads
-  uint16_t recoveries = 0;           ///< recover() calls that brought the sensor back
-  uint16_t enable_not_61 = 0;        ///< app came up with ENABLE != 0x61 (AN expects 0x61)
+  uint16_t i2c_nack;
+  uint16_t i2c_timeout;
+  uint16_t i2c_bus_error;
+  uint16_t bootloader_checksum;  ///< command frames refused with the checksum status
+  uint16_t chunk_retries;        ///< W_RAM chunks re-sent
+  uint16_t command_errors;       ///< app command error status
+  uint16_t command_warnings;     ///< app command finished with a warning status 0x0A-0x0D
+  uint16_t bootloader_errors;    ///< bootloader error status other than the checksum one
+  uint16_t interrupt_timeouts;
+  uint16_t packet_header_errors;
+  uint16_t tid_gaps;
+  uint16_t downloads;            ///< successful image downloads
+  uint16_t recoveries;           ///< recover() calls that brought the sensor back
+  uint16_t enable_not_61;        ///< app came up with ENABLE != 0x61 (AN expects 0x61)
 };
 
-/// What the last failure was about (detail words of ERROR frames).
+/// What the last failure was about (detail words of ERROR frames); zeroed by the constructor.
 struct Diagnostics {
-  uint8_t reg = 0;           ///< register of the last I2C transaction
-  uint8_t command = 0;       ///< last app command written
-  uint8_t command_status = 0;///< last CMD_STAT read
-  uint8_t enable = 0;        ///< last ENABLE value read
-  uint8_t app_id = 0;        ///< last APPID read
-  uint8_t rid = 0;           ///< RID of the last record read
-  uint8_t expected_packet = 0;
-  uint8_t packet = 0;        ///< sub-packet number read
-  uint8_t int_mask = 0;      ///< interrupt waited for when a timeout hit
-  uint16_t chunk_offset = 0; ///< image offset of the last W_RAM chunk
+  uint8_t reg;           ///< register of the last I2C transaction
+  uint8_t command;       ///< last app command written
+  uint8_t command_status;///< last CMD_STAT read
+  uint8_t enable;        ///< last ENABLE value read
+  uint8_t app_id;        ///< last APPID read
+  uint8_t rid;           ///< RID of the last record read
+  uint8_t expected_packet;
+  uint8_t packet;        ///< sub-packet number read
+  uint8_t int_mask;      ///< interrupt waited for when a timeout hit
+  uint16_t chunk_offset; ///< image offset of the last W_RAM chunk
 };
 
-/// Timeouts in µs (defaults from tmf8820.md §3, §5.2, §6.1; the longest used by any driver).
-struct Timeouts {
-  uint32_t cpu_ready_us = 20000;
-  uint32_t bootloader_cmd_us = 20000;
-  uint32_t app_start_us = 20000;
-  uint32_t command_us = 30000;
-  uint32_t write_config_us = 40000;
-  uint32_t range_switch_us = 100000;
-  uint32_t calibration_us = 4000000;
-  uint32_t packet_us = 50000;        ///< between histogram packets / to the result
-  uint32_t first_packet_extra_us = 200000;  ///< added to period + ranging estimate
-  uint32_t poll_interval_us = 100;
-};
+/// Timeouts in µs (tmf8820.md §3, §5.2, §6.1: the longest used by any driver). Compile-time
+/// constants: a runtime struct costs ~150 B of flash in the AVR constructor.
+namespace timeout {
+constexpr uint32_t kCpuReadyUs = 20000;
+constexpr uint32_t kBootloaderCmdUs = 20000;
+constexpr uint32_t kAppStartUs = 20000;
+constexpr uint32_t kCommandUs = 30000;
+constexpr uint32_t kWriteConfigUs = 40000;
+constexpr uint32_t kRangeSwitchUs = 100000;
+constexpr uint32_t kCalibrationUs = 4000000;
+constexpr uint32_t kPacketUs = 50000;            ///< between histogram packets / to the result
+constexpr uint32_t kFirstPacketExtraUs = 200000; ///< added to period + ranging estimate
+constexpr uint32_t kPollIntervalUs = 100;
+}  // namespace timeout
 
 class Tmf8820 {
  public:
-  Tmf8820(I2cBus& bus, Clock& clock, uint8_t addr7 = kDefaultAddress)
-      : bus_(bus), clock_(clock), addr_(addr7) {}
+  Tmf8820(I2cBus& bus, Clock& clock, uint8_t addr7 = kDefaultAddress);
 
-  Timeouts& timeouts() { return timeouts_; }
   const Counters& counters() const { return counters_; }
   const Diagnostics& diagnostics() const { return diag_; }
-  void clearCounters() { counters_ = Counters(); }
+  void clearCounters();
   /// Chunk retries for a refused W_RAM (and ADDR_RAM) frame before giving up.
   static constexpr uint8_t kChunkRetries = 3;
 
@@ -194,7 +194,6 @@ class Tmf8820 {
   I2cBus& bus_;
   Clock& clock_;
   uint8_t addr_;
-  Timeouts timeouts_;
   Counters counters_;
   Diagnostics diag_;
   bool measuring_ = false;

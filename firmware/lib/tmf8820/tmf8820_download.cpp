@@ -71,8 +71,8 @@ Status Tmf8820::blWaitReady() {
       ++counters_.bootloader_errors;
       return Status::kBootloaderError;
     }
-    if (expired(t0, timeouts_.bootloader_cmd_us)) return Status::kBootloaderTimeout;
-    clock_.delayMicros(timeouts_.poll_interval_us);
+    if (expired(t0, timeout::kBootloaderCmdUs)) return Status::kBootloaderTimeout;
+    clock_.delayMicros(timeout::kPollIntervalUs);
   }
 }
 
@@ -103,7 +103,7 @@ Status Tmf8820::waitAppRunning() {
       if (en != enable::kAppRunning) ++counters_.enable_not_61;
       return Status::kOk;
     }
-    if (expired(t0, timeouts_.app_start_us)) {
+    if (expired(t0, timeout::kAppStartUs)) {
       return (s == Status::kOk) ? Status::kAppStartTimeout : s;
     }
   }
@@ -155,7 +155,7 @@ Status Tmf8820::downloadImage(const ImageSource& image) {
     // chip still comes up (UNCERTAIN, tmf8820.md §5.3). If the app did not appear, try the AN
     // §2.4.1 sequence that starts the application already in RAM: 0x20 -> 0x22, 0x21 -> 0x61.
     s = writeReg(reg::kEnable, 0x20);
-    if (s == Status::kOk) s = waitEnable(0x22, timeouts_.cpu_ready_us);
+    if (s == Status::kOk) s = waitEnable(0x22, timeout::kCpuReadyUs);
     if (s == Status::kOk) s = writeReg(reg::kEnable, 0x21);
     if (s == Status::kOk) s = waitAppRunning();
   }
@@ -173,7 +173,7 @@ Status Tmf8820::waitEnable(uint8_t want, uint32_t timeout_us) {
     if (s != Status::kOk) return s;
     if (en == want) return Status::kOk;
     if (expired(t0, timeout_us)) return Status::kCpuReadyTimeout;
-    clock_.delayMicros(timeouts_.poll_interval_us);
+    clock_.delayMicros(timeout::kPollIntervalUs);
   }
 }
 

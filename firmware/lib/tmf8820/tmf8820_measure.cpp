@@ -21,7 +21,7 @@ Status Tmf8820::waitInterrupt(uint8_t mask, uint32_t timeout_us, uint8_t& got) {
       ++counters_.interrupt_timeouts;
       return Status::kInterruptTimeout;
     }
-    clock_.delayMicros(timeouts_.poll_interval_us);
+    clock_.delayMicros(timeout::kPollIntervalUs);
   }
 }
 
@@ -89,11 +89,11 @@ Status Tmf8820::readMeasurement(HistogramAssembler& assembler, HistogramSink& si
                                 ResultSummary* result, CaptureTiming* timing) {
   if (!measuring_) return Status::kWrongState;
   const uint32_t first_timeout = static_cast<uint32_t>(period_ms_) * 1000u +
-                                 rangingTimeUs(kilo_iterations_) + timeouts_.first_packet_extra_us;
+                                 rangingTimeUs(kilo_iterations_) + timeout::kFirstPacketExtraUs;
   if (timing) timing->start_us = released_us_;
   for (uint8_t p = 0; p < hist::kPackets; ++p) {
     uint8_t got = 0;
-    Status s = waitInterrupt(intr::kHistogram, p == 0 ? first_timeout : timeouts_.packet_us, got);
+    Status s = waitInterrupt(intr::kHistogram, p == 0 ? first_timeout : timeout::kPacketUs, got);
     if (s != Status::kOk) return s;
     if (p == 0 && timing) timing->end_us = clock_.micros();
     s = readPacket(p, p == 0);
@@ -102,7 +102,7 @@ Status Tmf8820::readMeasurement(HistogramAssembler& assembler, HistogramSink& si
     assembler.addPacket(p, scratch_ + hist::kHeaderBytes, sink);
   }
   uint8_t got = 0;
-  Status s = waitInterrupt(intr::kResult, timeouts_.packet_us, got);
+  Status s = waitInterrupt(intr::kResult, timeout::kPacketUs, got);
   if (s != Status::kOk) return s;
   s = readResult(result);
   // Blocking mode: the next measurement starts once the result has been read (AN §4.7).
