@@ -72,23 +72,27 @@ def test_random_placements_follow_the_paper_protocol():
     assert all(i["proximity"] == 0.0 for i in info if i["kind"] in ("finger", "hand"))
 
 
-def test_onchip_reports_the_robot_and_misses_a_weak_object_in_between(scene, grid_means):
+def test_onchip_reports_closest_and_strongest_and_misses_a_return_in_between(scene, grid_means):
+    from tofprox.sim.electronics import irf_bins
+    from tofprox.sim.pulse import ZONE_IRF, bin_to_range
+
     robot_mm, conf = onchip_distances(grid_means[::100])
     assert np.all(robot_mm[:, 0] > 0) and np.all(robot_mm.max(1) < 500)  # robot returns only
-    assert np.mean(robot_mm[:, 0] < 100) > 0.5  # often the arm surface near the sensor
     assert np.all(conf[:, 0] > 0)
-    q = reference_grid()[:1]
-    obj, truth = place_on_link(finger(), 0.18, 0.0)
-    mm, _ = onchip_distances(scene.render_mean(q, objects=[obj])[:, 0])
-    assert np.all(np.abs(mm[0] - 1000 * truth) > 30)  # the finger is not reported
+    # Near weak return (bin 20), object (bin 26), strong robot return (bin 34):
+    h = 50.0 + 4e3 * irf_bins(ZONE_IRF, 20.0) + 3e3 * irf_bins(ZONE_IRF, 26.0) + 3e4 * irf_bins(ZONE_IRF, 34.0)
+    mm, _ = onchip_distances(h)
+    expected = 1000 * bin_to_range(np.array([20.0, 34.0]))
+    np.testing.assert_allclose(mm, expected, atol=8)
     # A return that dominates the zone is reported.
+    q = reference_grid()[:1]
     big, truth_big = place_on_link(foam_strip(0.04), 0.12, 0.0)
     mm_big, _ = onchip_distances(scene.render_mean(q, objects=[big])[:, 0])
     assert np.min(np.abs(mm_big[0] - 1000 * truth_big)) < 15
 
 
 def test_three_bounce_paths_off_bare_tubes():
-    mount = SensorMount(tilt_deg=-2.0)  # the tube enters the zone's lower edge
+    mount = SensorMount(height=0.012, tilt_deg=-2.0)  # the tube enters the zone's lower edge
     q = reference_grid()[::400]
     out = {}
     for finish in ("bare", "taped"):

@@ -17,6 +17,7 @@ from tofprox.sim.geometry import Box, Cylinder
 from tofprox.sim.kinematics import rot_y, translate
 from tofprox.sim.materials import MATERIALS, Material
 from tofprox.sim.parts import Part
+from tofprox.sim.zones import DETECTION_ZONE
 
 __all__ = ["COVER", "FOREARM_TUBE_RADIUS", "FOREARM_TUBE_Z", "FOREARM_LENGTH", "ur5_parts",
            "end_effector_parts", "SensorMount"]
@@ -78,11 +79,16 @@ class SensorMount:
     link:
         Parent link name (the geometry below assumes ``forearm_link``).
     x:
-        Position along the link's x axis, m (−0.07: just past the elbow housing).
+        Position along the link's x axis, m (−0.07: just past the elbow housing, §2.5).
     height:
-        Height of the sensor's optical centre above the tube surface, m.
+        Height of the sensor's optical centre above the tube surface, m. Default 0.04: the
+        paper's "the sensor is 4 cm from the robot surface" (§Sensor Field-of-View).
     tilt_deg:
-        Boresight tilt away from the tube (positive), degrees.
+        Boresight tilt away from the tube (positive), degrees. Default −3.54° (toward the
+        tube by half the detection zone's height): the zone's far edge then runs parallel to
+        the tube surface, our reading of the paper's "top edge of the FoV aligned with the
+        surface", so the zone covers 0–4 cm above the arm (the paper detects up to ≈4 cm)
+        and reaches the tube ≈0.32 m out. sensor-model.md §2.5 guessed 0.012 m and 3–5° away.
     azimuth_deg:
         Side of the tube, as an angle about the tube axis from the link's +z (the side the
         wrist-1 column rises on) toward the link's +y, degrees.
@@ -96,8 +102,8 @@ class SensorMount:
 
     link: str = "forearm_link"
     x: float = -0.07
-    height: float = 0.012
-    tilt_deg: float = 4.0
+    height: float = 0.04
+    tilt_deg: float = -float(np.degrees(DETECTION_ZONE.height / 2))
     azimuth_deg: float = 0.0
     yaw_deg: float = 8.0
 
