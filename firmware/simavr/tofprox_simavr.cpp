@@ -163,6 +163,7 @@ class Harness {
     twi_ = new TwiBridge(avr_, emu_);
     twi_->attach();
     uart_ = new UartBridge(avr_, '1', kUcsr1b, kRxen1);
+    uart_->stampWith(&twi_->counters());
     std::string why;
     if (!uart_->open(opt_.link, &why)) {
       fprintf(stderr, "error: %s\n", why.c_str());
@@ -249,8 +250,8 @@ class Harness {
   void reportFrames() {
     const std::vector<SentFrame> frames = uart_->takeFrames();
     if (!opt_.trace_frames || frames.empty()) return;
-    const TwiCounters& t = twi_->counters();
     for (const SentFrame& f : frames) {
+      const TwiCounters& t = f.twi;
       printf("FRAME id=0x%02x cycle=%llu uart_tx=%llu i2c_starts=%llu i2c_stops=%llu i2c_bytes=%llu\n",
              f.msg_id, static_cast<unsigned long long>(f.cycle),
              static_cast<unsigned long long>(f.tx_bytes), static_cast<unsigned long long>(t.starts),

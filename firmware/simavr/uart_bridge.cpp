@@ -90,7 +90,7 @@ void UartBridge::feedAvr() {
 // COBS frame = code byte, then the first data byte (the message id) unless the code is 1.
 void UartBridge::sniff(uint8_t b) {
   if (b == 0x00) {
-    if (frame_pos_ > 0) frames_.push_back(SentFrame{frame_id_, avr_->cycle, tx_total_});
+    if (frame_pos_ > 0) frames_.push_back(SentFrame{frame_id_, avr_->cycle, tx_total_, twi_ ? *twi_ : TwiCounters()});
     frame_pos_ = 0;
     return;
   }

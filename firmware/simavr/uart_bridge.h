@@ -13,12 +13,14 @@
 #include <vector>
 
 #include "sim_avr.h"
+#include "twi_bridge.h"
 
 /// Cycle stamps of frames the firmware sent, found by a tiny sniffer of the COBS stream.
 struct SentFrame {
   uint8_t msg_id;
   uint64_t cycle;     ///< AVR cycle when the 0x00 delimiter left the UART
   uint64_t tx_bytes;  ///< UART bytes sent up to and including this frame
+  TwiCounters twi;    ///< I2C counters at that moment
 };
 
 class UartBridge {
@@ -39,6 +41,8 @@ class UartBridge {
   const std::string& slaveName() const { return slave_name_; }
   uint64_t txTotal() const { return tx_total_; }
   uint64_t rxTotal() const { return rx_total_; }
+  /// I2C counters to stamp each sent frame with (optional).
+  void stampWith(const TwiCounters* twi) { twi_ = twi; }
   /// Frames completed since the last call.
   std::vector<SentFrame> takeFrames();
 
@@ -63,4 +67,5 @@ class UartBridge {
   uint32_t frame_pos_ = 0;
   uint8_t frame_id_ = 0;
   std::vector<SentFrame> frames_;
+  const TwiCounters* twi_ = nullptr;
 };
