@@ -42,7 +42,7 @@ MIN_SIZE = MARKER_OFFSET + 8
 MAX_SIZE = 0xFFFF  # ADDR_RAM carries 16 address bits
 # Flash left for the image on the Pro Micro (28672 B) next to the current firmware code, as
 # measured by tools/check.d/40-firmware-avr ("largest ams image that fits").
-PROMICRO_IMAGE_BUDGET = 6700
+PROMICRO_IMAGE_BUDGET = 7500
 
 
 class ImageError(Exception):

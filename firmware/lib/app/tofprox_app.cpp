@@ -54,7 +54,16 @@ App::App(tmf8820::I2cBus& bus, tmf8820::Clock& clock, Storage& storage, tofproto
 
 void App::begin() {
   boot_counter_ = bumpBootCounter(storage_);
-  image_crc_ = image_.size() ? tmf8820::imageCrc32(image_) : 0;
+  // CRC-32 of the image (the frames' CRC code, so no second CRC routine in flash).
+  uint32_t crc = tofproto::kCrc32Init;
+  uint8_t buf[16];
+  for (uint32_t off = 0; off < image_.size(); off += sizeof(buf)) {
+    const uint32_t left = image_.size() - off;
+    const uint8_t n = static_cast<uint8_t>(left < sizeof(buf) ? left : sizeof(buf));
+    image_.read(off, buf, n);
+    crc = tofproto::crc32Update(crc, buf, n);
+  }
+  image_crc_ = image_.size() ? tofproto::crc32Final(crc) : 0;
   const uint8_t n_bins = static_cast<uint8_t>(cfg_.last_bin - cfg_.first_bin + 1);
   assembler_.setTrim(cfg_.first_bin, n_bins, cfg_.channel_mask);  // spec default always fits
   if (speed_) speed_->setI2cKhz(cfg_.i2c_khz);
