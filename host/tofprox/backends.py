@@ -33,6 +33,18 @@ class Backends:
     def simulated(self) -> bool:
         return self.world is not None
 
+    def transport_latency_s(self, i2c_khz: int, channel: int) -> float:
+        """Fixed delay from a frame's ``t_end_us`` to its reception, s (see ClockSync).
+
+        The simulator knows its own readout time; for a board it is estimated from the I2C
+        clock (:func:`tofprox.timesync.readout_latency_s`).
+        """
+        if self.simulated:
+            return float(self.sensor.readout_s)
+        from tofprox.timesync import readout_latency_s
+
+        return readout_latency_s(i2c_khz, channel)
+
     def close(self) -> None:
         """Close the sensor link and robot connection (if they can be closed)."""
         while self._closers:

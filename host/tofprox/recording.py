@@ -6,7 +6,7 @@ in ``.gz``). Line 1 is the header; every further line is one event, in the order
 
     {"format": "tofprox-recording", "version": 1, "created": "2026-...Z",
      "device": {...DeviceInfo fields...}, "config": {...SensorConfig fields...},
-     "robot": "ur:10.0.0.2" | null}
+     "robot": "ur:10.0.0.2" | null, "transport_latency_s": 0.08}
     {"type": "frame", "sensor": 0, "channel": 5, "sequence": 12, "t_start_us": 123,
      "t_end_us": 456, "host_time_s": 1.25, "first_bin": 1, "boot_counter": 7,
      "counts": [..80 ints..]}
@@ -57,10 +57,13 @@ class RecordingWriter:
         What the sensor reported and how it was configured.
     robot:
         The robot spec joint states came from, or None.
+    transport_latency_s:
+        Fixed delay from a frame's ``t_end_us`` to its reception the recorder assumed, s
+        (``replay`` uses it for the same time alignment).
     """
 
     def __init__(self, path: str | Path, device: DeviceInfo, config: SensorConfig,
-                 robot: str | None = None) -> None:
+                 robot: str | None = None, transport_latency_s: float | None = None) -> None:
         self.path = Path(path)
         if self.path.exists():
             raise ConfigError(f"{self.path} already exists", "choose another --record file")
@@ -69,7 +72,7 @@ class RecordingWriter:
         header = {"format": FORMAT, "version": VERSION,
                   "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
                   "device": dataclasses.asdict(device), "config": dataclasses.asdict(config),
-                  "robot": robot}
+                  "robot": robot, "transport_latency_s": transport_latency_s}
         self._line(header)
 
     def _line(self, obj: dict) -> None:
@@ -109,6 +112,7 @@ class Recording:
     robot: str | None
     events: list[Frame | JointState] = field(default_factory=list)
     truncated: bool = False
+    transport_latency_s: float | None = None
 
     @property
     def frames(self) -> list[Frame]:
@@ -152,7 +156,8 @@ def read_recording(path: str | Path) -> Recording:
         raise ConfigError(f"{path} is recording format version {head.get('version')}, this "
                           f"tofprox reads {VERSION}", "use the tofprox version that wrote it")
     rec = Recording(DeviceInfo(**head["device"]), SensorConfig(**head["config"]),
-                    head.get("robot"), truncated=truncated)
+                    head.get("robot"), truncated=truncated,
+                    transport_latency_s=head.get("transport_latency_s"))
     for n, line in enumerate(lines[1:], start=2):
         try:
             d = json.loads(line)

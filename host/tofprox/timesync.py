@@ -23,7 +23,8 @@ import numpy as np
 
 from tofprox.interfaces import JointState
 
-__all__ = ["ClockSync", "JointBuffer", "lower_envelope_line", "mid_exposure_us"]
+__all__ = ["ClockSync", "JointBuffer", "lower_envelope_line", "mid_exposure_us",
+           "readout_latency_s"]
 
 
 def lower_envelope_line(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
@@ -203,3 +204,17 @@ def mid_exposure_us(t_start_us: int, t_end_us: int) -> int:
     return (int(t_start_us) + int(t_end_us)) // 2
 
 
+
+
+def readout_latency_s(i2c_khz: int, channel: int, serial_s: float = 0.001) -> float:
+    """Estimated delay from a measurement's ``t_end_us`` to the host receiving its HISTOGRAM, s.
+
+    The firmware stamps ``t_end_us`` when ranging is done and sends a channel's HISTOGRAM once
+    that channel's MSB packet (sub-packet ``20 + channel`` of 30, tmf8820.md §9.3) has been
+    read. Each packet is an interrupt clear plus a 135-byte read, ≈ 143 bytes × 9 bits at the
+    I2C clock. This is an estimate from the datasheet's packet layout (not measured on a
+    board): override it with ``[live] latency_s`` once measured.
+    """
+    packets = 21 + int(channel)
+    per_packet_s = 143 * 9 / (float(i2c_khz) * 1000.0)
+    return packets * per_packet_s + serial_s

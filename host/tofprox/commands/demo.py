@@ -128,7 +128,7 @@ def run_demo(out: Path, n_frames: int = 20, seed: int = 0, quick: bool = False) 
     b.clock.sleep(0.5)
     detector = Detector(model, DetectionParams(), calib)
     proc = LiveProcessor(detector, 5, expected_boot=boot,
-                         sync=ClockSync(latency_s=b.sensor.readout_s))
+                         sync=ClockSync(latency_s=b.transport_latency_s(cfg.i2c_khz, 5)))
     feed = SimJointFeed(b.world.q_at, 125.0, start=b.clock.now())
     frames = b.sensor.frames()
 

@@ -59,6 +59,7 @@ def run(args: argparse.Namespace) -> int:
     from tofprox.live import JointSampler, LiveProcessor, SimJointFeed, run_live
     from tofprox.method import ReferenceModel
     from tofprox.recording import RecordingWriter
+    from tofprox.timesync import ClockSync
 
     s = Settings(args, load_config(args.config))
     model_path = Path(s.get("live.model", flag="model", required=True))
@@ -72,9 +73,15 @@ def run(args: argparse.Namespace) -> int:
         calib = find_calibration(model_path, info.boot_counter, explicit)
         cfg = model_sensor_config(model, s)
         b.sensor.configure(cfg)
-        proc = LiveProcessor(make_detector(model, calib, s), model_channel(model, s),
-                             expected_boot=info.boot_counter)
-        writer = RecordingWriter(args.record, info, cfg, robot_spec) if args.record else None
+        channel = model_channel(model, s)
+        latency = s.get("live.latency_s")
+        latency = float(latency if latency is not None
+                        else b.transport_latency_s(cfg.i2c_khz, channel))
+        proc = LiveProcessor(make_detector(model, calib, s), channel,
+                             expected_boot=info.boot_counter,
+                             sync=ClockSync(latency_s=latency))
+        writer = (RecordingWriter(args.record, info, cfg, robot_spec, transport_latency_s=latency)
+                  if args.record else None)
         plot = None
         if args.plot:
             from tofprox.liveplot import LivePlot

@@ -31,6 +31,7 @@ def run(args: argparse.Namespace) -> int:
     from tofprox.live import LiveProcessor, run_live
     from tofprox.method import ReferenceModel
     from tofprox.recording import read_recording
+    from tofprox.timesync import ClockSync, readout_latency_s
 
     s = Settings(args, load_config(args.config))
     model_path = Path(s.get("live.model", flag="model", required=True))
@@ -44,8 +45,14 @@ def run(args: argparse.Namespace) -> int:
                           "--record FILE' or 'tofprox live --record FILE'")
     calib = find_calibration(model_path, rec.device.boot_counter,
                              s.get("live.calibration", flag="calibration"))
-    proc = LiveProcessor(make_detector(model, calib, s), model_channel(model, s),
-                         expected_boot=rec.device.boot_counter)
+    channel = model_channel(model, s)
+    latency = s.get("live.latency_s")
+    if latency is None:
+        latency = (rec.transport_latency_s if rec.transport_latency_s is not None
+                   else readout_latency_s(rec.config.i2c_khz, channel))
+    proc = LiveProcessor(make_detector(model, calib, s), channel,
+                         expected_boot=rec.device.boot_counter,
+                         sync=ClockSync(latency_s=float(latency)))
     plot = None
     if args.plot:
         from tofprox.liveplot import LivePlot

@@ -47,7 +47,10 @@ def run(args: argparse.Namespace) -> int:
                        control=False) as b:
         info = b.sensor.hello()
         b.sensor.configure(cfg)
-        writer = RecordingWriter(args.record, info, cfg, robot_spec) if args.record else None
+        channel = int(s.get("sensor.channel", 5))
+        writer = (RecordingWriter(args.record, info, cfg, robot_spec,
+                                  transport_latency_s=b.transport_latency_s(cfg.i2c_khz, channel))
+                  if args.record else None)
         sampler = feed = None
         if writer is not None and b.robot is not None:
             if b.simulated:
