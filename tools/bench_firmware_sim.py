@@ -31,7 +31,7 @@ F_CPU = 16_000_000
 UART_BAUD = 1_000_000
 RAM_BYTES = 2560
 RESULT_ID = 0x03
-DEFAULT_KILO_ITERATIONS = 537  # the chip's default common config page (tmf8820.md §6.3)
+SIMAVR_US_PER_BYTE = 9.0  # simavr 1.6 TWI: one SCL clock = 1 us whatever TWBR says, 9 per byte
 
 
 def bus_time_s(starts: float, stops: float, data_bytes: float, scl_hz: float) -> float:
@@ -44,9 +44,8 @@ def per_frame(frames: list[dict[str, int]]) -> dict[str, float]:
     res = [f for f in frames if f["id"] == RESULT_ID]
     if len(res) < 3:
         raise RuntimeError(f"need at least 3 RESULT frames to measure, got {len(res)}")
-    keys = ("cycle", "uart_tx", "i2c_starts", "i2c_stops", "i2c_bytes")
-    d = {k: np.diff([f[k] for f in res]) for k in keys}
-    return {k: float(v.mean()) for k, v in d.items()}
+    keys = ("cycle", "uart_tx", "i2c_starts", "i2c_stops", "i2c_bytes", "i2c_idle_polls", "wait_cycles")
+    return {k: float(np.diff([f[k] for f in res]).mean()) for k in keys}
 
 
 def ranging_ms(kilo_iterations: int) -> float:
@@ -102,46 +101,56 @@ def main(argv: list[str] | None = None) -> int:
         ap.error("--frames must be >= 3")
     res, st = measure(args.elf, args.frames)
 
-    rng_ms = ranging_ms(DEFAULT_KILO_ITERATIONS)
-    print(f"firmware in the loop: {args.elf} in simavr at {F_CPU / 1e6:.0f} MHz, emulated TMF8820, "
-          f"{args.frames} frames per I2C speed, default config (channel 5, bins 1-80, "
-          f"{DEFAULT_KILO_ITERATIONS} kilo-iterations, period 33 ms)")
-    print(f"{'per frame':40s} {'I2C 400 kHz':>14s} {'I2C 1 MHz':>14s}")
-    rows = [
-        ("CPU cycles (frame to frame)", lambda r: f"{r['cycle']:,.0f}"),
-        ("frame period, emulated (ms)", lambda r: f"{1e3 * r['cycle'] / F_CPU:.1f}"),
-        ("I2C START conditions", lambda r: f"{r['i2c_starts']:.0f}"),
-        ("I2C data bytes", lambda r: f"{r['i2c_bytes']:.0f}"),
-        ("I2C bytes incl. address bytes", lambda r: f"{r['i2c_bytes'] + r['i2c_starts']:.0f}"),
-    ]
-    for label, fmt in rows:
-        print(f"{label:40s} {fmt(res[400]):>14s} {fmt(res[1000]):>14s}")
-    for label, hz in (("I2C bus time at 400 kHz (ms, ideal)", 400e3), ("I2C bus time at 1 MHz (ms, ideal)", 1e6)):
-        vals = [1e3 * bus_time_s(res[k]["i2c_starts"], res[k]["i2c_stops"], res[k]["i2c_bytes"], hz)
-                for k in (400, 1000)]
-        print(f"{label:40s} {vals[0]:>14.1f} {vals[1]:>14.1f}")
-    ser = [res[k]["uart_tx"] for k in (400, 1000)]
-    print(f"{'serial bytes (HISTOGRAM + RESULT)':40s} {ser[0]:>14.0f} {ser[1]:>14.0f}")
-    print(f"{'serial time at 1 Mbaud (ms)':40s} {1e3 * ser[0] * 10 / UART_BAUD:>14.1f} "
-          f"{1e3 * ser[1] * 10 / UART_BAUD:>14.1f}")
-    fps = [F_CPU / res[k]["cycle"] for k in (400, 1000)]
-    print(f"{'frame rate reached (fps)':40s} {fps[0]:>14.2f} {fps[1]:>14.2f}")
+    from tofprox.protocol import Configure
 
-    print(f"sensor ranging time at {DEFAULT_KILO_ITERATIONS} kilo-iterations: {rng_ms:.1f} ms "
-          f"(emulator model; datasheet: 550 k -> 32.2 ms) -> sensor-only ceiling {1e3 / rng_ms:.1f} fps")
-    for k, hz in ((400, 400e3), (1000, 1e6)):
-        r = res[k]
-        bus_ms = 1e3 * bus_time_s(r["i2c_starts"], r["i2c_stops"], r["i2c_bytes"], hz)
-        period_ms = 1e3 * r["cycle"] / F_CPU
-        print(f"at {k} kHz: frame period {period_ms:.1f} ms = ranging {rng_ms:.1f} ms + readout/"
-              f"processing {period_ms - rng_ms:.1f} ms (of which ideal bus time {bus_ms:.1f} ms incl. "
-              f"INT polling while ranging); ceiling with no readout overlap {1e3 / period_ms:.2f} fps")
-
-    # baseline: tmf8820.md §11 estimate of the I2C data per frame (30 x 135 B + 132 B result)
+    kilo = Configure().kilo_iterations
+    rng_ms = ranging_ms(kilo)
+    r = res[400]
+    period_ms = 1e3 * r["cycle"] / F_CPU
+    wait_ms = 1e3 * r["wait_cycles"] / F_CPU
+    busy_ms = period_ms - wait_ms
+    # readout traffic = everything but the idle INT_STATUS polls (2 START, 1 STOP, 2 bytes each)
+    polls = r["i2c_idle_polls"]
+    rd_starts, rd_stops, rd_bytes = r["i2c_starts"] - 2 * polls, r["i2c_stops"] - polls, r["i2c_bytes"] - 2 * polls
+    byte_cycles = st["bulk_read_cycles"] / max(st["bulk_read_bytes"], 1)
+    isr_us = byte_cycles / F_CPU * 1e6 - SIMAVR_US_PER_BYTE
+    print(f"firmware in the loop: {args.elf} in simavr ({F_CPU / 1e6:.0f} MHz), emulated TMF8820, "
+          f"{args.frames} frames, default CONFIGURE (channel 5, bins 1-80, {kilo} kilo-iterations, "
+          f"period 1 ms)")
+    same = abs(res[400]["cycle"] - res[1000]["cycle"]) / res[400]["cycle"] < 0.01
+    print(f"simavr frame period with TWBR for 400 kHz: {period_ms:.1f} ms, for 1 MHz: "
+          f"{1e3 * res[1000]['cycle'] / F_CPU:.1f} ms -> "
+          + ("identical: simavr 1.6's TWI ignores TWBR (9 us per byte); the bus-speed figures below "
+             "are corrected for it" if same else "different"))
+    print(f"simavr time per byte read (TWI model + Wire interrupt): {byte_cycles:.0f} cycles = "
+          f"{byte_cycles / F_CPU * 1e6:.1f} us, of which Wire's interrupt handler ~{isr_us:.1f} us")
+    print("per frame (emulated, 16 MHz):")
+    print(f"  CPU cycles frame to frame          {r['cycle']:12,.0f}  ({period_ms:.1f} ms)")
+    print(f"  of which waiting for the sensor    {r['wait_cycles']:12,.0f}  ({wait_ms:.1f} ms, "
+          f"{polls:.0f} idle INT polls)")
+    print(f"  busy: readout, processing, serial  {r['cycle'] - r['wait_cycles']:12,.0f}  ({busy_ms:.1f} ms)")
+    print(f"  I2C traffic, all                   {r['i2c_starts']:.0f} START, {r['i2c_bytes']:.0f} data "
+          f"bytes ({r['i2c_starts'] + r['i2c_bytes']:.0f} bytes on the bus)")
+    print(f"  I2C traffic, readout only          {rd_starts:.0f} START, {rd_bytes:.0f} data bytes "
+          f"({rd_starts + rd_bytes:.0f} bytes on the bus)")
+    print(f"  serial bytes (HISTOGRAM + RESULT)  {r['uart_tx']:.0f}  ({1e3 * r['uart_tx'] * 10 / UART_BAUD:.1f} ms "
+          f"at 1 Mbaud; USB CDC on the board)")
+    print(f"sensor integration at {kilo} kilo-iterations: {rng_ms:.1f} ms (emulator model; datasheet "
+          f"4000 k -> 230 ms) -> sensor-only ceiling {1e3 / rng_ms:.2f} fps")
+    print(f"{'at SCL':8s} {'readout bus (ideal)':>20s} {'busy/frame':>12s} {'frame period':>13s} "
+          f"{'fps (blocking)':>15s} {'fps if readout overlapped ranging':>34s}")
+    for hz in (400e3, 1e6):
+        bus_ms = 1e3 * bus_time_s(rd_starts, rd_stops, rd_bytes, hz)
+        # real byte time = 9 SCL clocks + Wire's ISR; simavr spent 9 us + ISR per byte
+        extra_ms = (rd_starts + rd_bytes) * 9 * (1 / hz - 1e-6) * 1e3
+        busy_f = busy_ms + extra_ms
+        period_f = period_ms + extra_ms
+        print(f"{hz / 1e3:5.0f} kHz {bus_ms:17.1f} ms {busy_f:9.1f} ms {period_f:10.1f} ms "
+              f"{1e3 / period_f:15.2f} {1e3 / max(rng_ms, busy_f):34.2f}")
     est = 30 * 135 + 132
-    print(f"baseline (tmf8820.md §11): ~{est} histogram+result bytes/frame, ~4.4 kB with INT "
-          f"handling, ~100-110 ms at 400 kHz, ~45 ms at 1 MHz; measured "
-          f"{res[400]['i2c_bytes'] + res[400]['i2c_starts']:.0f} B/frame incl. polling")
+    print(f"baseline (tmf8820.md §11): ~{est} B histogram+result data, ~4.4 kB/frame with INT "
+          f"handling, ~100-110 ms at 400 kHz, ~45 ms at 1 MHz (ideal); measured readout "
+          f"{rd_starts + rd_bytes:.0f} B/frame")
 
     peak, free = st["stack_peak"], st["free_ram"]
     sim_static = st["bss_end"] - 0x100

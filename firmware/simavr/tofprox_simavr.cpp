@@ -4,7 +4,8 @@
 //
 // stdout is a line protocol for tests and tools (one event or answer per line):
 //   PTY <slave> LINK <path>             at start
-//   FRAME id=<hex> cycle=<n> uart_tx=<n> i2c_starts=<n> i2c_stops=<n> i2c_bytes=<n>
+//   FRAME id=<hex> cycle=<n> uart_tx=<n> i2c_starts=<n> i2c_stops=<n> i2c_bytes=<n> i2c_idle_polls=<n>
+//         wait_cycles=<n>
 //                                       (with --trace-frames, per frame the firmware sent)
 //   STATS key=value ...                 answer to "stats"
 //   OK <command> / ERR <why>            answers to the other commands
@@ -36,6 +37,7 @@ constexpr uint8_t kPaint = 0xA5;      // stack painting pattern
 constexpr uint16_t kRamStart = 0x100;  // ATmega32U4 SRAM starts after the I/O space
 constexpr uint16_t kUcsr1b = 0xC9;    // ATmega32U4 UART1 control register B ...
 constexpr uint8_t kRxen1 = 4;          // ... and its receiver-enable bit
+constexpr uint16_t kTwbr = 0xB8;       // TWI bit rate register (SCL = F_CPU / (16 + 2 TWBR))
 constexpr size_t kMaxBacklog = 2048;   // pause the AVR when the host is this far behind
 
 struct Options {
@@ -233,7 +235,7 @@ class Harness {
     const TwiCounters& t = twi_->counters();
     const uint16_t low = stackLow();
     printf("STATS cycle=%llu emu_us=%llu uart_tx=%llu uart_rx=%llu i2c_starts=%llu i2c_stops=%llu "
-           "i2c_bytes=%llu i2c_nacks=%llu packets=%u results=%u bl_checksum_errors=%u "
+           "i2c_bytes=%llu i2c_nacks=%llu i2c_idle_polls=%llu wait_cycles=%llu bulk_read_cycles=%llu bulk_read_bytes=%llu twbr=%u packets=%u results=%u bl_checksum_errors=%u "
            "ram_end=%u bss_end=%u stack_low=%u stack_peak=%u free_ram=%u power_cycles=%u\n",
            static_cast<unsigned long long>(avr_->cycle),
            static_cast<unsigned long long>(tmf8820_emu_now_us(emu_)),
@@ -241,7 +243,9 @@ class Harness {
            static_cast<unsigned long long>(uart_->rxTotal()),
            static_cast<unsigned long long>(t.starts), static_cast<unsigned long long>(t.stops),
            static_cast<unsigned long long>(t.data_bytes), static_cast<unsigned long long>(t.nacks),
-           tmf8820_emu_packets_published(emu_), tmf8820_emu_results_published(emu_),
+           static_cast<unsigned long long>(t.idle_polls), static_cast<unsigned long long>(t.wait_cycles),
+           static_cast<unsigned long long>(t.bulk_read_cycles),
+           static_cast<unsigned long long>(t.bulk_read_bytes), avr_->data[kTwbr], tmf8820_emu_packets_published(emu_), tmf8820_emu_results_published(emu_),
            tmf8820_emu_bl_checksum_errors(emu_), avr_->ramend, bss_end_, low,
            static_cast<unsigned>(avr_->ramend + 1u - low), static_cast<unsigned>(low - bss_end_),
            power_cycles_);
@@ -252,10 +256,12 @@ class Harness {
     if (!opt_.trace_frames || frames.empty()) return;
     for (const SentFrame& f : frames) {
       const TwiCounters& t = f.twi;
-      printf("FRAME id=0x%02x cycle=%llu uart_tx=%llu i2c_starts=%llu i2c_stops=%llu i2c_bytes=%llu\n",
+      printf("FRAME id=0x%02x cycle=%llu uart_tx=%llu i2c_starts=%llu i2c_stops=%llu i2c_bytes=%llu "
+             "i2c_idle_polls=%llu wait_cycles=%llu\n",
              f.msg_id, static_cast<unsigned long long>(f.cycle),
              static_cast<unsigned long long>(f.tx_bytes), static_cast<unsigned long long>(t.starts),
-             static_cast<unsigned long long>(t.stops), static_cast<unsigned long long>(t.data_bytes));
+             static_cast<unsigned long long>(t.stops), static_cast<unsigned long long>(t.data_bytes),
+             static_cast<unsigned long long>(t.idle_polls), static_cast<unsigned long long>(t.wait_cycles));
     }
     fflush(stdout);
   }

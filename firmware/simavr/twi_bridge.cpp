@@ -51,6 +51,7 @@ void TwiBridge::handle(uint32_t value) {
   syncTime();
   if (msg & TWI_COND_STOP) {
     ++counters_.stops;
+    endTransaction();
     if (selected_) tmf8820_emu_i2c_stop(emu_);
     selected_ = false;
   }
@@ -58,6 +59,16 @@ void TwiBridge::handle(uint32_t value) {
     ++counters_.starts;
     // A repeated START (no STOP since the last one) is passed on as such: the emulator keeps
     // its register pointer for the write-then-read pattern.
+    endTransaction();
+    if (after_idle_poll_) {
+      counters_.wait_cycles += avr_->cycle - poll_start_cycle_;
+      after_idle_poll_ = false;
+    }
+    reading_ = (addr & 1) != 0;
+    if (!reading_) write_start_cycle_ = avr_->cycle;
+    read_start_cycle_ = avr_->cycle;
+    first_write_byte_ = !reading_;
+    read_count_ = 0;
     selected_ = tmf8820_emu_i2c_start(emu_, static_cast<uint8_t>(addr >> 1), addr & 1) != 0;
     if (selected_) {
       reply(TWI_COND_ACK, addr, 1);
@@ -69,6 +80,8 @@ void TwiBridge::handle(uint32_t value) {
   if (!selected_) return;
   if (msg & TWI_COND_WRITE) {
     ++counters_.data_bytes;
+    if (first_write_byte_) pointer_ = m.u.twi.data;
+    first_write_byte_ = false;
     if (tmf8820_emu_i2c_write(emu_, m.u.twi.data)) {
       reply(TWI_COND_ACK, addr, 1);
     } else {
@@ -77,6 +90,22 @@ void TwiBridge::handle(uint32_t value) {
     }
   } else if (msg & TWI_COND_READ) {
     ++counters_.data_bytes;
-    reply(TWI_COND_READ, addr, tmf8820_emu_i2c_read(emu_));
+    last_read_ = tmf8820_emu_i2c_read(emu_);
+    ++read_count_;
+    reply(TWI_COND_READ, addr, last_read_);
   }
+}
+
+void TwiBridge::endTransaction() {
+  if (reading_ && read_count_ == 1 && pointer_ == 0xE1 && last_read_ == 0) {
+    ++counters_.idle_polls;
+    poll_start_cycle_ = write_start_cycle_;
+    after_idle_poll_ = true;
+  }
+  if (reading_ && read_count_ >= 16) {
+    counters_.bulk_read_cycles += avr_->cycle - read_start_cycle_;
+    counters_.bulk_read_bytes += read_count_;
+  }
+  reading_ = false;
+  read_count_ = 0;
 }
