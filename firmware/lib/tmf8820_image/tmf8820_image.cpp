@@ -16,10 +16,12 @@
 
 #if defined(TOFPROX_HAVE_IMAGE_DATA)
 #include "tmf8820_image_data.h"
-#elif defined(__AVR__)
-#error "No ams TMF8820 image header. Run: python tools/ams_image.py <the file ams ships: .hex, .bin or a C array> (writes the git-ignored firmware/lib/tmf8820_image/tmf8820_image_data.h; see README 'Real hardware'). For a build without hardware (CI) use: python tools/ams_image.py --synthetic"
 #else
-// Host build without a generated header: no image. Tests bring their own synthetic image.
+#if defined(__AVR__)
+#error "No ams TMF8820 image header. Run: python tools/ams_image.py <the file ams ships: .hex, .bin or a C array> (writes the git-ignored firmware/lib/tmf8820_image/tmf8820_image_data.h; see README 'Real hardware'). For a build without hardware (CI) use: python tools/ams_image.py --synthetic"
+#endif
+// Host build without a generated header: no image (tests bring their own synthetic image). On
+// the AVR the #error above stops the build; these definitions only avoid follow-on errors.
 static const uint8_t kTmf8820Image[1] = {0};
 static const uint32_t kTmf8820ImageSize = 0;
 static const uint16_t kTmf8820ImageLoadAddress = 0;
