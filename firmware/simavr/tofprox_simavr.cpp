@@ -267,9 +267,14 @@ class Harness {
   }
 
   void handleCommands() {
+    if (stdin_closed_) return;
     char buf[256];
     const ssize_t n = read(0, buf, sizeof(buf));
-    if (n > 0) line_.append(buf, static_cast<size_t>(n));
+    if (n > 0) {
+      line_.append(buf, static_cast<size_t>(n));
+    } else if (n == 0 || (errno != EAGAIN && errno != EINTR)) {
+      stdin_closed_ = true;  // </dev/null or a background job: run without commands
+    }
     size_t nl;
     while ((nl = line_.find('\n')) != std::string::npos) {
       const std::string cmd = line_.substr(0, nl);
@@ -327,6 +332,7 @@ class Harness {
   bool started_ = false;
   unsigned power_cycles_ = 0;
   std::string line_;
+  bool stdin_closed_ = false;
 };
 
 }  // namespace
@@ -337,6 +343,7 @@ int main(int argc, char** argv) {
   signal(SIGTERM, onSignal);
   signal(SIGINT, onSignal);
   signal(SIGPIPE, SIG_IGN);
+  signal(SIGTTIN, SIG_IGN);  // started in the background: stdin reads fail instead of stopping us
   Harness h(o);
   h.run();
 }

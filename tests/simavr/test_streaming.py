@@ -82,3 +82,22 @@ def test_configure_takes_effect_on_the_next_frame(simavr, tmp_path):
         assert len({fed_index(fed, h) for h in hs}) == 1  # all channels of one measurement
     assert sorted(per_frame) == [last_old + 1, last_old + 2, last_old + 3]  # none lost or mixed
     assert type(dev.command(Stop())).__name__ == "Ack"
+
+
+def test_a_feed_written_by_the_simulator_reaches_the_host_exactly(simavr, tmp_path):
+    import subprocess
+    import sys
+
+    from simavr_support import ROOT
+
+    feed = tmp_path / "sim-feed.txt"
+    subprocess.run([sys.executable, str(ROOT / "tools" / "sim_histogram_file.py"), str(feed),
+                    "--frames", "3", "--seed", "5", "--foam-distance", "0.2"],
+                   check=True, capture_output=True, timeout=120)
+    fed = np.loadtxt(feed, dtype=np.int64, comments="#").reshape(-1, 10, 128)
+    assert fed.shape[0] == 3 and fed[:, 5].max() > 100  # the foam strip's peak is there
+    dev = simavr(feed=feed)
+    dev.command(GetInfo())
+    assert type(dev.command(Start(frame_count=3))).__name__ == "Ack"
+    hists = [m for m in dev.collect(3) if type(m).__name__ == "Histogram"]
+    assert sorted(fed_index(fed, h) for h in hists) == [0, 1, 2]
