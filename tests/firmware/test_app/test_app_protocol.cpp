@@ -298,3 +298,32 @@ TEST_CASE("device timestamps: capture windows are ordered and do not overlap") {
     last_end = h.t_end_us;
   }
 }
+
+TEST_CASE("CONFIGURE with another SPAD map re-calibrates for that map; STOP ends streaming") {
+  AppRig rig;
+  rig.boot();
+  rig.take();
+  tofproto::ConfigureMsg m = tofproto::makeConfigure();
+  m.spad_map = 6;
+  rig.configure(m);
+  auto msgs = rig.take();
+  CHECK(only(msgs, tofproto::kMsgAck).size() == 1);
+  CHECK(only(msgs, tofproto::kMsgLog).size() == 1);  // no stored calibration for map 6 yet
+  CHECK(rig.emu.spadMapId() == 6);
+  CHECK(rig.emu.calibration()[0x3C] == static_cast<uint8_t>(1000 + 6));  // emulator's map-6 crosstalk
+  rig.start(0);
+  rig.take();
+  rig.app->poll();
+  auto results = only(rig.take(), tofproto::kMsgResult);
+  REQUIRE(results.size() == 1);
+  tofproto::ResultMsg r;
+  REQUIRE(tofproto::decodeResult(results[0].payload.data(), results[0].payload.size(), &r) == tofproto::DecodeFailure::OK);
+  CHECK(r.frame_seq == 0);
+  CHECK(r.temperature_c == 25);
+  CHECK(r.distance_mm[4] > 0);  // zone 5 target from the emulator's peak
+  rig.simple(tofproto::kMsgStop);
+  CHECK(only(rig.take(), tofproto::kMsgAck).size() == 1);
+  CHECK_FALSE(rig.emu.measuring());
+  rig.app->poll();
+  CHECK(only(rig.take(), tofproto::kMsgHistogram).empty());
+}
