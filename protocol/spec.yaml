@@ -110,7 +110,7 @@ messages:
       - {name: channel, type: u8, unit: "", max: 9, doc: "0 = reference channel, 1-9 = zones of the 3x3 map."}
       - {name: frame_seq, type: u32, unit: frames, doc: "Measurement sequence number, +1 per measurement since START."}
       - {name: t_start_us, type: u32, unit: us, doc: "Device clock at capture start (measure command or previous result), µs, wraps."}
-      - {name: t_end_us, type: u32, unit: us, doc: "Device clock when the last histogram packet of the measurement was read, µs, wraps."}
+      - {name: t_end_us, type: u32, unit: us, doc: "Device clock at capture end: when the sensor signalled the first histogram packet of the measurement (ranging done), µs, wraps. The I2C readout comes after it."}
       - {name: first_bin, type: u8, unit: bins, max: 127, doc: "Index (0-127) of counts[0]."}
       - {name: bin_count, type: u8, unit: bins, doc: "Number of counts that follow."}
       - {name: counts, type: u24, max_length: 128, count_field: bin_count, unit: counts, doc: "Exact 24-bit photon counts per bin."}

@@ -267,7 +267,7 @@ struct HistogramMsg {
   uint8_t channel;  ///< 0 = reference channel, 1-9 = zones of the 3x3 map.
   uint32_t frame_seq;  ///< Measurement sequence number, +1 per measurement since START. [frames]
   uint32_t t_start_us;  ///< Device clock at capture start (measure command or previous result), µs, wraps. [us]
-  uint32_t t_end_us;  ///< Device clock when the last histogram packet of the measurement was read, µs, wraps. [us]
+  uint32_t t_end_us;  ///< Device clock at capture end: when the sensor signalled the first histogram packet of the measurement (ranging done), µs, wraps. The I2C readout comes after it. [us]
   uint8_t first_bin;  ///< Index (0-127) of counts[0]. [bins]
   uint8_t bin_count;  ///< Number of counts that follow. [bins]
   uint32_t counts[128];  ///< Exact 24-bit photon counts per bin. [counts]
@@ -280,7 +280,7 @@ struct HistogramHead {
   uint8_t channel;  ///< 0 = reference channel, 1-9 = zones of the 3x3 map.
   uint32_t frame_seq;  ///< Measurement sequence number, +1 per measurement since START. [frames]
   uint32_t t_start_us;  ///< Device clock at capture start (measure command or previous result), µs, wraps. [us]
-  uint32_t t_end_us;  ///< Device clock when the last histogram packet of the measurement was read, µs, wraps. [us]
+  uint32_t t_end_us;  ///< Device clock at capture end: when the sensor signalled the first histogram packet of the measurement (ranging done), µs, wraps. The I2C readout comes after it. [us]
   uint8_t first_bin;  ///< Index (0-127) of counts[0]. [bins]
   uint8_t bin_count;  ///< Number of counts that follow. [bins]
 };

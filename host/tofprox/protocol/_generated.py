@@ -455,7 +455,7 @@ class Histogram:
     t_start_us : int
         Device clock at capture start (measure command or previous result), µs, wraps. [us]
     t_end_us : int
-        Device clock when the last histogram packet of the measurement was read, µs, wraps. [us]
+        Device clock at capture end: when the sensor signalled the first histogram packet of the measurement (ranging done), µs, wraps. The I2C readout comes after it. [us]
     first_bin : int
         Index (0-127) of counts[0]. [bins]
     counts : tuple[int, ...] (at most 128)
