@@ -43,7 +43,7 @@ constexpr size_t kMaxBacklog = 2048;   // pause the AVR when the host is this fa
 struct Options {
   std::string elf, mcu = "atmega32u4", link, feed, pattern, eeprom;
   uint32_t freq = 16000000;
-  bool wait_host = true, trace_frames = false;
+  bool wait_host = true, trace_frames = false, exit_on_eof = false;
 };
 
 volatile sig_atomic_t g_signal = 0;
@@ -61,6 +61,7 @@ void onSignal(int sig) { g_signal = sig; }
           "error: %s\n"
           "usage: tofprox_simavr --elf FIRMWARE.elf [--pty-link PATH] [--feed FILE | --pattern ramp]\n"
           "         [--eeprom FILE] [--mcu atmega32u4] [--freq 16000000] [--no-wait] [--trace-frames]\n"
+          "         [--exit-on-stdin-eof] [--verbose]\n"
           "  build the ELF with: pio run -e promicro_sim (firmware/simavr/README.md)\n",
           why);
   exit(2);
@@ -84,6 +85,7 @@ Options parse(int argc, char** argv) {
     else if (a == "--no-wait") o.wait_host = false;
     else if (a == "--trace-frames") o.trace_frames = true;
     else if (a == "--verbose") g_log_level = LOG_TRACE;
+    else if (a == "--exit-on-stdin-eof") o.exit_on_eof = true;
     else usage(("unknown option " + a).c_str());
   }
   if (o.elf.empty()) usage("--elf is required");
@@ -274,6 +276,7 @@ class Harness {
       line_.append(buf, static_cast<size_t>(n));
     } else if (n == 0 || (errno != EAGAIN && errno != EINTR)) {
       stdin_closed_ = true;  // </dev/null or a background job: run without commands
+      if (opt_.exit_on_eof) quit(0);  // the controlling program went away
     }
     size_t nl;
     while ((nl = line_.find('\n')) != std::string::npos) {

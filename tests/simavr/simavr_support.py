@@ -99,7 +99,7 @@ class SimavrDevice:
         self.eeprom = eeprom or tmp / "eeprom.bin"
         self.stderr_path = tmp / "harness.stderr"
         cmd = ["timeout", str(HARNESS_WALL_LIMIT_S), str(HARNESS), "--elf", str(ELF),
-               "--pty-link", str(self.link), "--eeprom", str(self.eeprom)]
+               "--pty-link", str(self.link), "--eeprom", str(self.eeprom), "--exit-on-stdin-eof"]
         cmd += ["--feed", str(feed)] if feed is not None else ["--pattern", "ramp"]
         if trace_frames:
             cmd.append("--trace-frames")
@@ -217,8 +217,12 @@ class SimavrDevice:
                 final = self.lines.stats.get(timeout=10)
                 self.proc.wait(timeout=10)
             except (queue.Empty, subprocess.TimeoutExpired, BrokenPipeError):
-                self.proc.kill()
-                self.proc.wait()
+                self.proc.terminate()  # `timeout` passes SIGTERM on to the harness
+                try:
+                    self.proc.wait(timeout=5)
+                except subprocess.TimeoutExpired:
+                    self.proc.kill()
+                    self.proc.wait()
         if getattr(self, "port", None) is not None:
             self.port.close()
         self._stderr.close()
