@@ -16,7 +16,8 @@ import numpy as np
 from tofprox.evaluate.config import EvalConfig
 from tofprox.evaluate.scenarios import Scenarios, stream_rng
 
-__all__ = ["SimBackend", "build_model", "save_model", "load_model", "calibrate", "detect"]
+__all__ = ["SimBackend", "build_model", "subsample_model", "save_model", "load_model", "calibrate",
+           "detect"]
 
 
 class SimBackend:
@@ -88,23 +89,88 @@ class SimBackend:
         return {"counts": counts, "truth_m": truth, "onchip_m": onchip}
 
 
-def build_model(q: np.ndarray, frames: np.ndarray, grid: dict, *, interpolation: str,
-                preprocess: bool, boot_counter: int) -> Any:
-    raise NotImplementedError("tofprox.method not wired yet")
+def _params(overrides: dict[str, Any]) -> Any:
+    from tofprox.method import DetectionParams
+
+    return DetectionParams(**overrides)
+
+
+def build_model(q: np.ndarray, frames: np.ndarray, grid: dict, *, preprocess: bool,
+                boot_counter: int) -> Any:
+    """A :class:`tofprox.method.ReferenceModel` from a grid sweep.
+
+    Parameters
+    ----------
+    q:
+        ``(P, 6)`` grid poses, rad, C order; row 0 is J_1.
+    frames:
+        ``(P, F, 128)`` raw counts.
+    grid:
+        ``{"joints", "start", "step", "count"}`` (rad).
+    preprocess:
+        Build preprocessed (paper) or raw statistics (the "no preprocessing" ablation).
+    boot_counter:
+        Power-up the sweep was captured on (recorded in the metadata).
+    """
+    from tofprox.method import ReferenceModel
+
+    return ReferenceModel.from_arrays(q, frames, params=_params({"preprocess": preprocess}),
+                                      joint_indices=tuple(grid["joints"]), grid=grid,
+                                      metadata={"boot_counter": int(boot_counter),
+                                                "source": "tofprox eval (simulator)"})
+
+
+def subsample_model(model: Any, k: int) -> Any:
+    """The model on every k-th grid node per joint."""
+    return model if k == 1 else model.subsample(k)
 
 
 def save_model(model: Any, path: Path) -> None:
-    raise NotImplementedError("tofprox.method not wired yet")
+    """Write a model (versioned npz) atomically."""
+    from tofprox.evaluate.store import atomic_write_bytes
+
+    tmp = path.with_name(f".{path.name}.part.npz")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    model.save(tmp)
+    atomic_write_bytes(path, lambda f: f.write(tmp.read_bytes()))
+    tmp.unlink()
 
 
 def load_model(path: Path) -> Any:
-    raise NotImplementedError("tofprox.method not wired yet")
+    """Read a model written by :func:`save_model`."""
+    from tofprox.method import ReferenceModel
+
+    return ReferenceModel.load(path)
 
 
 def calibrate(model: Any, frames: np.ndarray, boot_counter: int) -> Any:
-    raise NotImplementedError("tofprox.method not wired yet")
+    """Calibration (h_calib = M_1 - mean of ``frames`` at J_1) for the test power-up."""
+    from tofprox.method import calibrate as method_calibrate
+
+    return method_calibrate(model, frames, boot_counter)
 
 
 def detect(model: Any, calibration: Any, counts: np.ndarray, q: np.ndarray,
            params: dict[str, Any]) -> dict[str, np.ndarray]:
-    raise NotImplementedError("tofprox.method not wired yet")
+    """Run :class:`tofprox.method.Detector` on a batch.
+
+    Parameters
+    ----------
+    params:
+        :class:`tofprox.method.DetectionParams` fields (t, c, preprocess, calibrate, trim,
+        interpolation).
+
+    Returns
+    -------
+    dict
+        ``distance_m`` (N,) closest detection (NaN: none), ``detected`` (N,) bool,
+        ``out_of_range`` (N,) bool (never counted as detected).
+    """
+    from tofprox.method import Detector
+
+    p = _params(params)
+    det = Detector(model, p, calibration if p.calibrate else None)
+    batch = det.detect(np.asarray(counts), np.asarray(q))
+    distance = np.asarray(batch.distance_m, dtype=float)
+    return {"distance_m": distance, "detected": np.isfinite(distance),
+            "out_of_range": np.asarray(batch.out_of_range, dtype=bool)}

@@ -205,32 +205,27 @@ class Context:
             self._sweeps[setup.name] = out["counts"]
         return self._sweeps[setup.name]
 
-    def model(self, interpolation: str | None = None, subsample: int = 1,
-              preprocess: bool = True, which: str = "main") -> Any:
-        """A reference model built from the (sub-sampled) sweep, cached in the output directory."""
-        interpolation = interpolation or self.cfg["method"]["interpolation"]
+    def model(self, subsample: int = 1, preprocess: bool = True, which: str = "main") -> Any:
+        """The reference model of a setup (built once from its sweep, cached in the output
+        directory), sub-sampled to every ``subsample``-th grid value per joint."""
         setup = self._setup(which)
-        key = (setup.name, interpolation, subsample, preprocess)
+        key = (setup.name, preprocess)
         if key not in self._models:
-            path = self.store.model_path(
-                f"{setup.name}-{interpolation}-s{subsample}-p{int(preprocess)}")
+            path = self.store.model_path(f"{setup.name}-p{int(preprocess)}")
             if path.exists():
                 model = bridge.load_model(path)
             else:
-                q = grid_poses(self.cfg)
-                counts = self.cfg["reference"]["count"]
-                frames = self._sweep(setup)
-                idx = np.arange(len(q)).reshape(counts)
-                idx = idx[tuple(slice(None, None, subsample) for _ in counts)].ravel()
-                grid = self.cfg.grid_rad()
-                grid["step"] = [s * subsample for s in grid["step"]]
-                grid["count"] = [len(range(0, c, subsample)) for c in grid["count"]]
-                model = bridge.build_model(q[idx], frames[idx], grid, interpolation=interpolation,
-                                           preprocess=preprocess,
+                model = bridge.build_model(grid_poses(self.cfg), self._sweep(setup),
+                                           self.cfg.grid_rad(), preprocess=preprocess,
                                            boot_counter=setup.power_ups[0])
                 bridge.save_model(model, path)
             self._models[key] = model
-        return self._models[key]
+        if subsample == 1:
+            return self._models[key]
+        sub = key + (subsample,)
+        if sub not in self._models:
+            self._models[sub] = bridge.subsample_model(self._models[key], subsample)
+        return self._models[sub]
 
     def calibration(self, which: str = "main", preprocess: bool = True) -> Any:
         """The calibration of a setup: frames at J_1 on the test power-up, reference lighting.
@@ -271,7 +266,7 @@ class Context:
             ``detected`` (N,) bool; ``out_of_range`` (N,) bool.
         """
         m = self.cfg["method"]
-        full = {"t": m["t"], "c": m["c"]}
+        full = {"t": m["t"], "c": m["c"], "interpolation": m["interpolation"]}
         full.update(params)
         calib = self.calibration(which, full.get("preprocess", True))
         return bridge.detect(model, calib, caps.counts, caps.scen.q, full)

@@ -40,7 +40,7 @@ def self_detection(ctx: Context) -> Result:
     raw = {}
     for interp in sd["interpolations"]:
         for k in sd["subsample"]:
-            det = ctx.detect(caps, ctx.model(interp, k), interpolation=interp)
+            det = ctx.detect(caps, ctx.model(k), interpolation=interp)
             raw[(interp, k)] = det
             in_all &= ~det["out_of_range"]
     arrays = {"in_range": in_all}
