@@ -1,0 +1,50 @@
+# SPDX-License-Identifier: MIT
+"""The detection method of Sifferman, Gupta & Gleicher (RA-L 2025), configurable and fast.
+
+From a raw 128-bin histogram and a joint state to "object at d metres" or "nothing":
+calibration offset -> KDE-mode ambient removal + L1 normalisation -> trim -> expected
+histogram at q (Kuhn / Delaunay / nearest interpolation of a reference model) -> per-bin
+likelihood -> segments -> peak -> distance. Defaults are the paper's (:class:`DetectionParams`).
+
+Example
+-------
+>>> model = ReferenceModel.from_arrays(J, hists)            # doctest: +SKIP
+>>> cal = calibrate(model, frames_at_j1, boot_counter=7)    # doctest: +SKIP
+>>> Detector(model, DetectionParams(), cal).detect(hist, q).distance_m  # doctest: +SKIP
+"""
+
+from tofprox.method._calibration import Calibration, calibrate
+from tofprox.method._detect import Detection, DetectionBatch, Detector, Segment
+from tofprox.method._distance_fit import (DistanceFitReport, cross_validate_bin_distance,
+                                          fit_bin_distance, peak_positions)
+from tofprox.method._interpolate import (DelaunayInterpolator, GridSpec, KuhnInterpolator,
+                                         NearestInterpolator)
+from tofprox.method._model import MODEL_FORMAT_VERSION, ReferenceModel
+from tofprox.method._params import BinDistanceMap, DetectionParams
+from tofprox.method._preprocess import kde_density, kde_mode, remove_ambient
+from tofprox.method._validate import InvalidInputError
+
+__all__ = [
+    "BinDistanceMap",
+    "Calibration",
+    "DelaunayInterpolator",
+    "Detection",
+    "DetectionBatch",
+    "DetectionParams",
+    "Detector",
+    "DistanceFitReport",
+    "GridSpec",
+    "InvalidInputError",
+    "KuhnInterpolator",
+    "MODEL_FORMAT_VERSION",
+    "NearestInterpolator",
+    "ReferenceModel",
+    "Segment",
+    "calibrate",
+    "cross_validate_bin_distance",
+    "fit_bin_distance",
+    "kde_density",
+    "kde_mode",
+    "peak_positions",
+    "remove_ambient",
+]

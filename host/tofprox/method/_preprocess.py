@@ -1,0 +1,236 @@
+# SPDX-License-Identifier: MIT
+"""Histogram preprocessing: KDE-mode ambient (DC) estimate, subtraction, L1 normalisation.
+
+The DC offset of a histogram h is ``argmax_x sum_i N(x; h_i, sigma)`` (paper eq. 1). It is found
+as the global maximum of the kernel density, not by mean-shift from a seed (mean-shift from the
+median stops at the wrong plateau in half of real histograms, sensor-model.md §9):
+
+1. A lower bound F0 of the maximum density: the density at a few seeds (the median and the centres
+   of the densest 1/8, 1/4 and 1/2 of the sorted values).
+2. A provable search interval. With r > 0 and eps = exp(-r²/2σ²), every x has
+   ``f(x) <= #{i : |h_i - x| < r} + n·eps``, so f(x) >= F0 needs at least
+   ``m = ceil(F0 - n·eps)`` values within r of x. The union of all such x is inside
+   ``[min_j (h_(j+m-1)) - r, max_j h_(j) + r]`` over the sorted runs j with
+   ``h_(j+m-1) - h_(j) < 2r``; the interval is intersected over r = σ, 2σ, 3σ and with
+   [min h, max h] (the maximum of a sum of Gaussians lies in the data's hull).
+3. A grid of step σ/4 over that interval; the two best grid local maxima are refined by a
+   safeguarded Newton iteration on f' (mean-shift step when f is not concave there), and the best
+   refined point is the mode.
+
+The density is evaluated in float32 on values shifted to the search interval (far-away bins
+contribute exactly 0 either way); the result agrees with a brute-force 0.001-count grid search to
+better than 0.01 count (tests/method/test_preprocess.py).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tofprox.method._validate import InvalidInputError
+
+__all__ = ["kde_density", "kde_mode", "remove_ambient"]
+
+_GRID_STEP_SIGMAS = 0.25
+_N_REFINE = 3              # coarse local maxima refined per histogram
+_NEWTON_ITERS = 3
+_CHUNK = 4096              # rows per block (bounds the (rows, grid, bins) temporaries)
+
+
+def kde_density(x, values, sigma: float) -> np.ndarray:
+    """Unnormalised kernel density ``sum_i exp(-(x - h_i)² / 2σ²)`` in float64 (for tests/plots).
+
+    Parameters
+    ----------
+    x : (..., K) candidate offsets in counts, broadcast against ``values`` rows.
+    values : (..., n) histogram counts.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    values = np.asarray(values, dtype=np.float64)
+    d = x[..., :, None] - values[..., None, :]
+    return np.exp(-(d * d) / (2.0 * sigma * sigma)).sum(axis=-1)
+
+
+def kde_mode(values, sigma: float = 5.0) -> np.ndarray | float:
+    """Global maximum of the kernel density of each row of ``values`` (the ambient DC, counts).
+
+    Parameters
+    ----------
+    values : (n,) or (N, n) array of counts (one histogram window per row).
+    sigma : kernel bandwidth in counts.
+
+    Returns
+    -------
+    float or (N,) float64 array of DC offsets in counts.
+
+    Examples
+    --------
+    >>> round(float(kde_mode([10, 10, 11, 9, 500, 10], sigma=5.0)), 3)
+    10.0
+    """
+    v = np.asarray(values, dtype=np.float64)
+    single = v.ndim == 1
+    if single:
+        v = v[None, :]
+    if v.ndim != 2 or v.shape[1] == 0:
+        raise InvalidInputError(f"kde_mode needs (n,) or (N, n) values with n >= 1, got {np.shape(values)}")
+    v = np.sort(v, axis=1)
+    out = np.empty(v.shape[0])
+    for start in range(0, v.shape[0], _CHUNK):
+        out[start:start + _CHUNK] = _mode_sorted(v[start:start + _CHUNK], float(sigma))
+    return float(out[0]) if single else out
+
+
+def remove_ambient(window, sigma: float = 5.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Subtract the KDE-mode DC and L1-normalise (paper eqs. 1-2), row by row.
+
+    Parameters
+    ----------
+    window : (N, w) float64 counts over the preprocessing window.
+
+    Returns
+    -------
+    normalised : (N, w) offset-free histograms with unit L1 norm (dimensionless).
+    offset : (N,) DC offsets in counts.
+    l1 : (N,) L1 norms of the offset-free histograms, in counts.
+
+    Raises
+    ------
+    InvalidInputError
+        If a histogram is flat (zero L1 norm after DC removal): there is no signal to normalise.
+    """
+    offset = kde_mode(window, sigma)
+    offset = np.atleast_1d(offset)
+    centred = window - offset[:, None]
+    l1 = np.abs(centred).sum(axis=1)
+    if not (l1 > 0).all():
+        bad = np.flatnonzero(~(l1 > 0))
+        raise InvalidInputError(f"histogram rows {bad[:10].tolist()} are flat: nothing left after "
+                                "ambient removal, cannot L1-normalise",
+                                "check the sensor output (all bins equal), or disable preprocessing")
+    return centred / l1[:, None], offset, l1
+
+
+def _density32(x_rel: np.ndarray, v_rel: np.ndarray, inv2s2: np.float32) -> np.ndarray:
+    d = x_rel[:, :, None] - v_rel[:, None, :]
+    d *= d
+    d *= -inv2s2
+    return np.exp(d, out=d).sum(axis=2)
+
+
+def _mode_sorted(v: np.ndarray, sigma: float) -> np.ndarray:
+    rows, n = v.shape
+    r_idx = np.arange(rows)
+    inv2s2 = 1.0 / (2.0 * sigma * sigma)
+
+    # 1. Lower bound F0 from seeds: the median and the centres of the densest runs.
+    seeds = [v[:, n // 2]]
+    for m in {max(1, n // 8), max(1, n // 4), max(1, n // 2)}:
+        widths = v[:, m - 1:] - v[:, :n - m + 1]
+        j = np.argmin(widths, axis=1)
+        seeds.append(v[r_idx, j + m // 2])
+    seeds = np.stack(seeds, axis=1)
+    base = seeds[:, :1]
+    f0 = _density32((seeds - base).astype(np.float32), (v - base).astype(np.float32),
+                    np.float32(inv2s2)).max(axis=1).astype(np.float64) * (1.0 - 1e-5)
+
+    # 2. Provable search interval [lo, hi] (see module docstring).
+    lo = v[:, 0].copy()
+    hi = v[:, -1].copy()
+    j = np.arange(n)
+    for r in (sigma, 2.0 * sigma, 3.0 * sigma):
+        eps = np.exp(-r * r * inv2s2)
+        m = np.clip(np.ceil(f0 - n * eps - 1e-6), 1, n).astype(np.intp)
+        top = j[None, :] + m[:, None] - 1
+        ok = top <= n - 1
+        v_top = np.take_along_axis(v, np.minimum(top, n - 1), axis=1)
+        ok &= (v_top - v) <= 2.0 * r
+        lo_r = np.where(ok, v_top - r, np.inf).min(axis=1)
+        hi_r = np.where(ok, v + r, -np.inf).max(axis=1)
+        found = ok.any(axis=1)
+        lo = np.where(found, np.maximum(lo, lo_r), lo)
+        hi = np.where(found, np.minimum(hi, hi_r), hi)
+    hi = np.maximum(hi, lo)
+
+    # 3. Grid search over [lo, hi], rows grouped by grid size.
+    step = _GRID_STEP_SIGMAS * sigma
+    n_grid = (np.floor((hi - lo) / step).astype(np.intp) + 2)
+    bucket = 8 * ((n_grid + 7) // 8)
+    result = np.empty(rows)
+    for size in np.unique(bucket):
+        sel = np.flatnonzero(bucket == size)
+        result[sel] = _grid_refine(v[sel], lo[sel], hi[sel], int(size), step, sigma)
+    return result
+
+
+def _grid_refine(v: np.ndarray, lo: np.ndarray, hi: np.ndarray, size: int, step: float,
+                 sigma: float) -> np.ndarray:
+    rows = v.shape[0]
+    inv2s2 = np.float32(1.0 / (2.0 * sigma * sigma))
+    v_rel = (v - lo[:, None]).astype(np.float32)
+    span = (hi - lo).astype(np.float32)
+    x_rel = np.minimum(np.arange(size, dtype=np.float32)[None, :] * np.float32(step), span[:, None])
+    f = _density32(x_rel, v_rel, inv2s2)
+
+    x0, f_x0 = _best_peaks(x_rel, f, np.float32(step), _N_REFINE, span)
+
+    # A finer grid (step/4) across +-1 coarse step around each candidate (each holds a local
+    # maximum of f: the candidate is at least as high as its coarse neighbours).
+    fine = np.float32(step / 4) * np.arange(-4, 5, dtype=np.float32)
+    xf = np.clip(x0[:, :, None] + fine, np.float32(0.0), span[:, None, None]).reshape(rows, -1)
+    ff = _density32(xf, v_rel, inv2s2)
+    x, f_x0 = _best_peaks(xf, ff, np.float32(step / 4), 1, span, segment=fine.size)
+
+    # Polish with safeguarded Newton steps on f' (at most a quarter coarse step per iteration).
+    inv_s2 = np.float32(1.0 / (sigma * sigma))
+    max_step = np.float32(step / 4)
+    x0 = x
+    for _ in range(_NEWTON_ITERS):
+        d = v_rel[:, None, :] - x[:, :, None]
+        w = np.exp(-(d * d) * inv2s2)
+        s0 = w.sum(axis=2)
+        wd = w * d
+        s1 = wd.sum(axis=2)
+        s2 = (wd * d).sum(axis=2)
+        curv = s0 - s2 * inv_s2                      # -f''·σ² (> 0 where f is concave)
+        delta = np.where(curv > 0, s1 / np.where(curv > 0, curv, np.float32(1.0)),
+                         s1 / np.maximum(s0, np.float32(1e-30)))
+        x = np.clip(x + np.clip(delta, -max_step, max_step), np.float32(0.0), span[:, None])
+    f_x = _density32(np.concatenate([x, x0], axis=1), v_rel, inv2s2)
+    best = np.where(f_x[:, :1] >= f_x[:, 1:], x, x0)[:, 0]
+    return lo + best.astype(np.float64)
+
+
+def _best_peaks(x: np.ndarray, f: np.ndarray, step: np.float32, k: int, span: np.ndarray,
+                segment: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The k sampled local maxima of f with the highest parabola-interpolated peak value.
+
+    Samples are equally spaced by ``step`` within runs of ``segment`` samples (None = one run).
+    Returns the parabola vertices (clipped to their +-step bracket and to [0, span]) and values.
+    """
+    rows, size = f.shape
+    seg = size if segment is None else segment
+    pos = np.arange(size) % seg
+    ninf = np.float32(-np.inf)
+    left = np.concatenate([np.full((rows, 1), ninf), f[:, :-1]], axis=1)
+    right = np.concatenate([f[:, 1:], np.full((rows, 1), ninf)], axis=1)
+    left[:, pos == 0] = ninf
+    right[:, pos == seg - 1] = ninf
+    is_peak = (f >= left) & (f >= right)
+    # Parabola through (left, f, right); at a run edge keep the sample itself.
+    both = np.isfinite(left) & np.isfinite(right)
+    lv = np.where(both, left, f)
+    rv = np.where(both, right, f)
+    denom = 2.0 * f - lv - rv
+    safe = denom > 0
+    dn = np.where(safe, denom, np.float32(1.0))
+    offset = np.where(safe, 0.5 * (rv - lv) / dn, np.float32(0.0))
+    offset = np.clip(offset, -1.0, 1.0)
+    peak_val = np.where(safe, f + (rv - lv) ** 2 / (8.0 * dn), f)
+    score = np.where(is_peak, peak_val, ninf)
+    k = min(k, size)
+    cand = np.argpartition(-score, k - 1, axis=1)[:, :k]
+    ok = np.isfinite(np.take_along_axis(score, cand, axis=1))
+    cand = np.where(ok, cand, np.argmax(f, axis=1)[:, None])
+    xv = np.take_along_axis(x + offset * step, cand, axis=1)
+    xv = np.clip(xv, np.float32(0.0), span[:, None])
+    return xv.astype(np.float32), np.take_along_axis(score, cand, axis=1)

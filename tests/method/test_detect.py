@@ -1,0 +1,185 @@
+# SPDX-License-Identifier: MIT
+"""The detector on constructed histograms with known segments, and on a synthetic grid."""
+
+import numpy as np
+import pytest
+
+from tofprox.errors import ConfigError, OutOfRangeError
+from tofprox.method import (BinDistanceMap, Calibration, DetectionParams, Detector, GridSpec,
+                            InvalidInputError, ReferenceModel)
+
+BINS = np.arange(128)
+
+RAW = DetectionParams(preprocess=False, calibrate=False)
+GRID = GridSpec((3, 4, 5), (0.0, 0.0, 0.0), (0.5, 0.5, 0.5), (2, 2, 2))
+BASE = 1000.0
+
+
+def _raw_model(grid=GRID):
+    """A model of un-preprocessed histograms: mean BASE, variance 100 counts² in every bin."""
+    P = grid.n_poses
+    w = RAW.window[1] - RAW.window[0] + 1
+    return ReferenceModel(J=grid.nodes(), M=np.full((P, w), BASE), V=np.full((P, w), 100.0),
+                          joint_indices=grid.joints, bins=RAW.window, m1_raw=np.full(128, BASE),
+                          j1=grid.nodes()[0], preprocessing={"preprocess": False, "kde_sigma": 5.0},
+                          scale_counts=1.0, n_frames=np.full(P, 50), grid=grid)
+
+
+def _hist(bumps):
+    """BASE everywhere, plus (first, last, height) raised runs; heights peak at the run centre."""
+    h = np.full(128, BASE)
+    for first, last, height in bumps:
+        idx = np.arange(first, last + 1)
+        h[idx] += height * (1.0 - 0.5 * np.abs(idx - (first + last) / 2) / (last - first + 1))
+    return h
+
+
+Q = np.array([0.0, 0.0, 0.0, 0.2, 0.3, 0.1])
+
+
+def test_no_object_no_detection():
+    d = Detector(_raw_model(), RAW).detect(_hist([]), Q)
+    assert d.distance_m is None and d.segments == () and not d.out_of_range
+    assert d.p.shape == (66,) and d.first_bin == 15
+    np.testing.assert_allclose(d.p, 1.0)
+
+
+def test_segments_at_both_trim_edges():
+    h = _hist([(15, 18, 500), (77, 80, 500)])
+    h[14] += 900           # outside the trim range: ignored
+    d = Detector(_raw_model(), RAW).detect(h, Q)
+    assert [(s.first_bin, s.last_bin) for s in d.segments] == [(15, 18), (77, 80)]
+    assert d.segments[0].peak_bin in (16, 17)
+    assert d.distance_m == pytest.approx(0.01387 * d.segments[0].peak_bin - 0.1825)
+
+
+def test_segment_shorter_than_c_is_ignored_and_c_is_configurable():
+    h = _hist([(30, 32, 500)])
+    assert Detector(_raw_model(), RAW).detect(h, Q).segments == ()
+    params = DetectionParams(preprocess=False, calibrate=False, c=3)
+    assert len(Detector(_raw_model(), params).detect(h, Q).segments) == 1
+
+
+def test_two_objects_closest_wins():
+    h = _hist([(50, 56, 800), (30, 35, 300)])
+    d = Detector(_raw_model(), RAW).detect(h, Q)
+    assert [(s.first_bin, s.last_bin) for s in d.segments] == [(30, 35), (50, 56)]
+    assert d.segments[1].peak_bin == 53
+    assert d.distance_m == pytest.approx(0.01387 * d.segments[0].peak_bin - 0.1825)
+
+
+def test_threshold_decides_flagging():
+    # deviation 30 counts with var 100: p = exp(-4.5) = 0.011 > 0.001 -> not flagged; t=0.05 flags it.
+    h = np.full(128, BASE)
+    h[40:46] += 30.0
+    assert Detector(_raw_model(), RAW).detect(h, Q).segments == ()
+    loose = DetectionParams(preprocess=False, calibrate=False, t=0.05)
+    seg = Detector(_raw_model(), loose).detect(h, Q).segments
+    assert [(s.first_bin, s.last_bin) for s in seg] == [(40, 45)]
+
+
+def test_no_trimming_uses_the_whole_window():
+    h = _hist([(5, 9, 500)])
+    assert Detector(_raw_model(), RAW).detect(h, Q).segments == ()
+    untrimmed = DetectionParams(preprocess=False, calibrate=False, trim=None)
+    d = Detector(_raw_model(), untrimmed).detect(h, Q)
+    assert d.first_bin == 1 and d.p.shape == (80,)
+    assert [(s.first_bin, s.last_bin) for s in d.segments] == [(5, 9)]
+
+
+def test_subbin_peak_and_custom_distance_map():
+    h = np.full(128, BASE)
+    h[40:45] += [200, 600, 1000, 800, 200]     # parabola vertex right of bin 42
+    params = DetectionParams(preprocess=False, calibrate=False, subbin_peak="parabolic",
+                             bin_to_distance=BinDistanceMap(0.01, 0.0))
+    seg = Detector(_raw_model(), params).detect(h, Q).segments[0]
+    assert seg.peak_bin == 42 and 42.0 < seg.peak_position < 42.5
+    assert seg.distance_m == pytest.approx(0.01 * seg.peak_position)
+    spline = DetectionParams(preprocess=False, calibrate=False, subbin_peak="spline")
+    seg_s = Detector(_raw_model(), spline).detect(h, Q).segments[0]
+    assert 42.0 < seg_s.peak_position < 42.6
+
+
+def test_out_of_range_gives_no_result():
+    det = Detector(_raw_model(), RAW)
+    h = _hist([(30, 35, 500)])
+    d = det.detect(h, Q + [0, 0, 0, 1.0, 0, 0])
+    assert d.out_of_range and d.distance_m is None and d.segments == () and np.isnan(d.p).all()
+    batch = det.detect(np.stack([h, h]), np.stack([Q, Q + [0, 0, 0, 0, 0, -0.2]]))
+    assert batch.out_of_range.tolist() == [False, True]
+    assert batch[0].distance_m is not None and batch[1].distance_m is None
+    with pytest.raises(OutOfRangeError):
+        _raw_model().expected(Q + [0, 0, 0, 1.0, 0, 0])
+
+
+def test_batch_equals_single_frames(small_model, robot_mean):
+    rng = np.random.default_rng(3)
+    det = Detector(small_model, DetectionParams(calibrate=False))
+    lo, hi = np.array(small_model.grid.start), np.array(small_model.grid.stop)
+    q = lo + (hi - lo) * rng.random((20, 3))
+    H = rng.poisson(robot_mean(q)).astype(float)
+    H[::2] += 2e4 * np.exp(-0.5 * ((BINS - 50) / 1.2) ** 2)
+    batch = det.detect(H, q)
+    for i in range(20):
+        one = det.detect(H[i], q[i])
+        assert one.segments == batch[i].segments
+        np.testing.assert_allclose(one.p, batch.p[i])
+    assert batch.detected[::2].all()
+
+
+def test_object_on_the_synthetic_robot_is_found_at_its_distance(small_model, robot_mean):
+    rng = np.random.default_rng(4)
+    det = Detector(small_model, DetectionParams(calibrate=False))
+    q = np.array([-2.0, -1.0, 0.1])
+    clean = rng.poisson(robot_mean(q[None])[0])
+    assert det.detect(clean, q).distance_m is None
+    d_true = 0.01387 * 45 - 0.1825
+    obj = clean + rng.poisson(2e4 * np.exp(-0.5 * ((BINS - 45) / 1.2) ** 2))
+    d = det.detect(obj, q)
+    assert d.segments[-1].peak_bin == 45
+    assert any(abs(s.distance_m - d_true) < 1e-9 for s in d.segments)
+
+
+def test_calibration_offset_is_applied_and_boot_checked(small_model, robot_mean):
+    rng = np.random.default_rng(5)
+    q = np.array([-2.0, -1.0, 0.1])
+    # A power cycle shifts the histogram by a known offset; the calibration removes it exactly.
+    shift = np.zeros(128)
+    shift[20:40] = 3000.0
+    clean = rng.poisson(robot_mean(q[None])[0]).astype(float)
+    cal = Calibration(-shift, boot_counter=8)
+    det = Detector(small_model, DetectionParams(), cal)
+    assert det.detect(clean + shift, q, boot_counter=8).distance_m is None
+    assert Detector(small_model, DetectionParams(calibrate=False)).detect(clean + shift, q).distance_m is not None
+    from tofprox.errors import DeviceError
+    with pytest.raises(DeviceError, match="power-cycled"):
+        det.detect(clean, q, boot_counter=9)
+
+
+def test_mismatched_configuration_is_refused(small_model):
+    with pytest.raises(ConfigError, match="calibration is on"):
+        Detector(small_model, DetectionParams())
+    with pytest.raises(ConfigError, match="rebuild the model"):
+        Detector(small_model, DetectionParams(preprocess=False, calibrate=False))
+    with pytest.raises(ConfigError, match="window"):
+        Detector(small_model, DetectionParams(window=(1, 90), calibrate=False))
+    with pytest.raises(ConfigError):
+        DetectionParams(trim=(10, 90))
+    with pytest.raises(ConfigError):
+        DetectionParams(subbin_peak="quartic")
+
+
+@pytest.mark.parametrize("hist, q, match", [
+    (np.zeros(80), Q, r"\(128,\)"),
+    (np.zeros((2, 128)), Q, "rows"),
+    (np.zeros(128, dtype=bool), Q, "dtype"),
+    (np.array(["a"] * 128), Q, "dtype"),
+    (np.full(128, np.nan), Q, "NaN"),
+    (np.zeros(128), np.zeros(4), r"\(6,\)"),
+    (np.zeros(128), np.zeros(6, dtype=complex), "dtype"),
+])
+def test_wrong_inputs_give_clear_messages(hist, q, match):
+    det = Detector(_raw_model(), RAW)
+    with pytest.raises(InvalidInputError, match=match):
+        det.detect(hist, q)
+    assert issubclass(InvalidInputError, ValueError)

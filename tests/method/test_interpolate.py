@@ -1,0 +1,114 @@
+# SPDX-License-Identifier: MIT
+"""Kuhn, Delaunay and nearest interpolation over joint space."""
+
+import numpy as np
+import pytest
+from scipy.spatial import Delaunay
+
+from tofprox.method import DelaunayInterpolator, GridSpec, KuhnInterpolator, NearestInterpolator
+from tofprox.method._interpolate import blend
+
+
+@pytest.fixture
+def grid():
+    return GridSpec((3, 4, 5), (-np.pi, -5 * np.pi / 6, -np.pi / 2), (np.pi / 12,) * 3, (5, 6, 4))
+
+
+def _inside_queries(grid, n, rng):
+    lo, hi = np.array(grid.start), np.array(grid.stop)
+    return lo + (hi - lo) * rng.random((n, 3))
+
+
+def test_kuhn_is_exact_on_affine_fields(grid):
+    rng = np.random.default_rng(0)
+    nodes = grid.nodes()
+    A = rng.normal(size=(3, 7))
+    values = nodes @ A + rng.normal(size=7)
+    q = _inside_queries(grid, 2000, rng)
+    q = np.concatenate([q, np.array([grid.start, grid.stop])])    # both corners, incl. upper edge
+    v, w, inside = KuhnInterpolator(grid).locate(q)
+    assert inside.all()
+    np.testing.assert_allclose(blend(values, v, w), q @ A + (values - nodes @ A)[0], atol=1e-11)
+    assert (w >= -1e-15).all() and np.allclose(w.sum(axis=1), 1.0)
+
+
+def test_kuhn_reproduces_grid_nodes(grid):
+    rng = np.random.default_rng(1)
+    nodes = grid.nodes()
+    values = rng.normal(size=(len(nodes), 5))
+    v, w, inside = KuhnInterpolator(grid).locate(nodes)
+    assert inside.all()
+    np.testing.assert_allclose(blend(values, v, w), values, atol=1e-12)
+
+
+def test_kuhn_agrees_with_delaunay_on_the_same_triangulation(grid):
+    """Pin the triangulation: hand scipy the Kuhn simplices and compare barycentric results."""
+    rng = np.random.default_rng(2)
+    nodes = grid.nodes()
+    values = rng.normal(size=(len(nodes), 4))   # not affine: only the same simplices agree
+    kuhn = KuhnInterpolator(grid)
+    simplices = kuhn.simplices()
+    assert len(simplices) == 6 * np.prod(np.array(grid.count) - 1)
+    q = _inside_queries(grid, 500, rng)
+    v, w, _ = kuhn.locate(q)
+    # For every query, compute barycentric coordinates in each Kuhn simplex with scipy's machinery
+    # (a Delaunay object of that simplex's 4 points), pick the one containing q.
+    ref = np.empty((len(q), 4))
+    for i, qi in enumerate(q):
+        cell = v[i, 0]
+        cands = simplices[simplices[:, 0] == cell]
+        for s in cands:
+            tri = Delaunay(nodes[s])
+            if tri.find_simplex(qi, tol=1e-12) >= 0:
+                T = tri.transform[0]
+                b = T[:3] @ (qi - T[3])
+                bary = np.append(b, 1 - b.sum())
+                ref[i] = bary @ values[s[tri.simplices[0]]]
+                break
+        else:
+            pytest.fail(f"query {qi} in no Kuhn simplex of its cell")
+    np.testing.assert_allclose(blend(values, v, w), ref, atol=1e-10)
+
+
+def test_delaunay_path_exact_on_affine_fields(grid):
+    rng = np.random.default_rng(3)
+    nodes = grid.nodes()
+    A = rng.normal(size=(3, 2))
+    interp = DelaunayInterpolator(nodes)
+    q = _inside_queries(grid, 300, rng) * 0.999 + 0.001 * np.array(grid.start)
+    v, w, inside = interp.locate(q)
+    assert inside.all()
+    np.testing.assert_allclose(blend(nodes @ A, v, w), q @ A, atol=1e-6)   # QJ joggles ~1e-11 rad
+
+
+@pytest.mark.parametrize("make", [lambda g: KuhnInterpolator(g),
+                                  lambda g: DelaunayInterpolator(g.nodes()),
+                                  lambda g: NearestInterpolator(g.nodes(), g)])
+def test_out_of_range_is_flagged(grid, make):
+    interp = make(grid)
+    inside_q = np.array(grid.start) + 0.5 * np.array(grid.step)
+    outside = np.array([
+        np.array(grid.start) - [0.01, 0, 0],
+        np.array(grid.stop) + [0, 0, 0.01],
+        inside_q + [0, 10.0, 0],
+    ])
+    _, _, flags = interp.locate(np.vstack([inside_q, outside]))
+    assert flags.tolist() == [True, False, False, False]
+
+
+def test_nearest_returns_the_nearest_node(grid):
+    nodes = grid.nodes()
+    q = nodes[17] + 0.2 * np.array(grid.step)
+    v, w, inside = NearestInterpolator(nodes, grid).locate(q[None])
+    assert v[0, 0] == 17 and w[0, 0] == 1.0 and inside[0]
+
+
+def test_grid_subsample_and_inference(grid):
+    coarse, flat = grid.subsample(2)
+    assert coarse.count == (3, 3, 2)
+    np.testing.assert_allclose(grid.nodes()[flat], coarse.nodes())
+    shuffled = grid.nodes()[np.random.default_rng(4).permutation(grid.n_poses)]
+    inferred = GridSpec.infer(shuffled, grid.joints)
+    assert inferred.count == grid.count
+    np.testing.assert_allclose(inferred.step, grid.step)
+    assert GridSpec.infer(shuffled[1:], grid.joints) is None

@@ -1,0 +1,81 @@
+# SPDX-License-Identifier: MIT
+"""KDE-mode ambient estimate and normalisation."""
+
+import numpy as np
+import pytest
+
+from tofprox.method import InvalidInputError, kde_density, kde_mode, remove_ambient
+
+
+def _brute_force(h, sigma=5.0):
+    """Global search: every 0.25 count over [min h, max h], then 0.001 around the 5 best."""
+    coarse = np.arange(h.min(), h.max() + 0.25, 0.25)
+    f = np.concatenate([kde_density(c, h, sigma) for c in np.array_split(coarse, len(coarse) // 4096 + 1)])
+    best_x, best_f = None, -np.inf
+    for x0 in coarse[np.argsort(f)[-5:]]:
+        xs = np.arange(x0 - 0.5, x0 + 0.5, 0.001)
+        ff = kde_density(xs, h, sigma)
+        if ff.max() > best_f:
+            best_x, best_f = xs[np.argmax(ff)], ff.max()
+    return best_x, best_f
+
+
+def _realistic(rng, n):
+    b = np.arange(80)
+    dc = rng.uniform(5, 200, n)
+    pk = rng.uniform(15, 60, n)
+    amp = 10 ** rng.uniform(3, 5.5, n)
+    drop = rng.uniform(0.5, 1.0, n)
+    mean = (dc[:, None] * np.where(b[None] < pk[:, None], 1.0, drop[:, None])
+            + amp[:, None] * np.exp(-0.5 * ((b[None] - pk[:, None]) / 1.2) ** 2))
+    return rng.poisson(mean).astype(float)
+
+
+def _two_plateaus(rng, n):
+    gap = rng.uniform(5, 30, (n, 1))
+    return np.concatenate([rng.normal(100, 3, (n, 40)), rng.normal(100 + gap, 3, (n, 40))], axis=1)
+
+
+@pytest.mark.parametrize("make", [_realistic, _two_plateaus])
+def test_kde_mode_matches_brute_force_grid_search(make):
+    rng = np.random.default_rng(11)
+    H = make(rng, 40)
+    modes = kde_mode(H, 5.0)
+    for h, m in zip(H, modes):
+        x_ref, f_ref = _brute_force(h)
+        f_ours = kde_density(np.array([m]), h, 5.0)[0]
+        assert f_ours >= f_ref * (1 - 1e-6), (h.tolist(), m, x_ref)
+        # Where the maximum is well defined, the location agrees too.
+        assert abs(m - x_ref) < 0.02 or f_ours >= f_ref * (1 - 1e-7)
+
+
+def test_kde_mode_single_and_batch_agree_and_ignore_peaks():
+    h = np.array([10, 10, 11, 9, 500, 10, 12000, 10.0])
+    assert kde_mode(h) == pytest.approx(10.0, abs=0.01)
+    assert kde_mode(h[None])[0] == pytest.approx(kde_mode(h), abs=1e-9)
+
+
+def test_kde_mode_is_not_mean_shift_from_the_median():
+    # 30 bins on a low plateau, 50 spread high: median sits in the spread, the densest value is low.
+    rng = np.random.default_rng(5)
+    h = np.concatenate([np.full(30, 50.0) + rng.normal(0, 0.5, 30), np.linspace(80, 400, 50)])
+    assert kde_mode(h) == pytest.approx(_brute_force(h)[0], abs=0.02)
+    assert abs(kde_mode(h) - 50.0) < 1.0
+
+
+def test_remove_ambient_normalises_to_unit_l1():
+    rng = np.random.default_rng(6)
+    H = _realistic(rng, 20)
+    X, offset, l1 = remove_ambient(H, 5.0)
+    np.testing.assert_allclose(np.abs(X).sum(axis=1), 1.0)
+    np.testing.assert_allclose(X * l1[:, None] + offset[:, None], H)
+
+
+def test_flat_histogram_is_refused():
+    with pytest.raises(InvalidInputError, match="flat"):
+        remove_ambient(np.full((2, 80), 7.0))
+
+
+def test_kde_mode_rejects_bad_shapes():
+    with pytest.raises(InvalidInputError):
+        kde_mode(np.zeros((2, 3, 4)))
