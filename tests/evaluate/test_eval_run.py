@@ -1,0 +1,151 @@
+# SPDX-License-Identifier: MIT
+"""End to end on the simulator and the method, at a tiny size.
+
+One uninterrupted run and one interrupted-then-resumed run are made once per module and shared
+by the tests: they must give the same numbers (seeded, resumable), the report must carry the
+paper's numbers beside ours, and ours must be the ones computed from the per-capture arrays.
+"""
+
+import json
+import re
+import shutil
+
+import numpy as np
+import pytest
+
+from tofprox.cli import main
+from tofprox.evaluate import config_from_dict, run_evaluation
+from tofprox.evaluate.report import fmt_rate
+
+#: Smaller than the quick preset: a 45° grid of 4×5×4 poses and a few dozen captures per set.
+TINY = {
+    "preset": "quick",
+    "run": {"seed": 7, "chunk": 16},
+    "reference": {"step_deg": [45.0, 45.0, 45.0], "count": [4, 5, 4], "n_frames": 6,
+                  "calibration_frames": 10},
+    "self_detection": {"n_poses": 48, "subsample": [1, 2]},
+    "true_positive": {"n_captures": 33},
+    "fov": {"distances_cm": [5.0, 15.0], "repeats": 1},
+    "nlos": {"t_values": [1e-4, 1e-2]},
+    "roc": {"t_values": [1e-6, 1e-3, 1e-1], "c_values": [2, 4, 8]},
+    "ambient": {"n_poses": 12},
+}
+
+
+def _strip(d):
+    """Results without the timing fields (which legitimately differ between runs)."""
+    if isinstance(d, dict):
+        return {k: _strip(v) for k, v in d.items() if k != "runtime_s"}
+    if isinstance(d, list):
+        return [_strip(v) for v in d]
+    return d
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    cfg = config_from_dict(TINY, source="tiny")
+    base = tmp_path_factory.mktemp("eval")
+    whole = run_evaluation(cfg, base / "whole", progress=False)
+    # Interrupted after the FoV experiment; then lose that experiment's result and one of its
+    # rendered chunks, as if the process had been killed while rendering it.
+    part = base / "part"
+    first = run_evaluation(cfg, part, progress=False, stop_after="fov")
+    (part / "results" / "fov.json").unlink()
+    chunks = sorted((part / "cache" / "fov").glob("chunk-*.npz"))
+    assert len(chunks) >= 2
+    chunks[-1].unlink()
+    resumed = run_evaluation(cfg, part, resume=True, progress=False)
+    return cfg, whole, first, resumed
+
+
+def test_seeded_resumed_run_equals_uninterrupted_run(runs):
+    cfg, whole, first, resumed = runs
+    assert first.report is None and "fov" in first.computed
+    assert set(resumed.resumed) == {"self_detection", "true_positive", "distance"}
+    assert "fov" in resumed.computed
+    # Compared as JSON text: NaN (an empty distance bin) is equal to itself there.
+    assert json.dumps(_strip(resumed.results), sort_keys=True) == \
+        json.dumps(_strip(whole.results), sort_keys=True)
+    for name in whole.results:
+        a = np.load(whole.out / "results" / f"{name}.npz")
+        b = np.load(resumed.out / "results" / f"{name}.npz")
+        for key in a.files:
+            np.testing.assert_array_equal(a[key], b[key], err_msg=f"{name}.{key}")
+
+
+def test_numbers_are_computed_from_the_captures(runs):
+    cfg, whole, _, _ = runs
+    res = json.loads((whole.out / "results" / "true_positive.json").read_text())
+    arr = np.load(whole.out / "results" / "true_positive.npz")
+    det = arr["detected"]
+    assert res["tpr"]["n"] == cfg["true_positive"]["n_captures"] == det.size
+    assert res["tpr"]["k"] == int(det.sum())
+    assert np.array_equal(np.isfinite(arr["distance_m"]), det)
+    dist = json.loads((whole.out / "results" / "distance.json").read_text())
+    ok = np.isfinite(arr["distance_m"])
+    mae = np.abs(arr["distance_m"][ok] - arr["truth_m"][ok]).mean() * 100
+    assert dist["ours_cm"]["mae"] == pytest.approx(mae)
+    report = whole.report.read_text()
+    assert fmt_rate(res["tpr"]) in report
+
+
+def test_another_seed_gives_other_captures(runs, tmp_path):
+    cfg, whole, _, _ = runs
+    other = config_from_dict({**TINY, "run": {"seed": 8, "chunk": 16},
+                              "experiments": {"run": ["true_positive"]}})
+    run = run_evaluation(other, tmp_path / "o", progress=False)
+    a = np.load(whole.out / "results" / "true_positive.npz")["truth_m"]
+    b = np.load(run.out / "results" / "true_positive.npz")["truth_m"]
+    assert not np.array_equal(a, b)
+
+
+def test_raising_t_moves_operating_point_the_right_way(runs):
+    _, whole, _, _ = runs
+    roc = whole.results["roc"]
+    ts = [r["t"] for r in roc["over_t"]]
+    assert ts == sorted(ts)
+    for key in ("tpr", "fpr"):
+        vals = [r[key]["rate"] for r in roc["over_t"]]
+        assert all(b >= a for a, b in zip(vals, vals[1:])), f"{key} over t: {vals}"
+        vals = [r[key]["rate"] for r in roc["over_c"]]
+        assert all(b <= a for a, b in zip(vals, vals[1:])), f"{key} over c: {vals}"
+    assert all(roc["checks"].values())
+
+
+def test_report_has_paper_numbers_beside_ours(runs):
+    _, whole, _, _ = runs
+    text = whole.report.read_text()
+    for paper in ("0.789", "2.08", "0.996", "0.917", "0.938", "0.706", "0.785",
+                  "0.0099", "0.0198", "0.1089", "0.1782", "1.0000"):
+        assert paper in text, paper
+    abl = whole.results["ablation"]["rows"]
+    row = next(line for line in text.splitlines() if line.startswith("| no calibration |"))
+    assert fmt_rate(abl["no_calibration"]["fpr"]) in row and "0.917" in row
+    amb = whole.results["ambient"]["rows"]
+    row = next(line for line in text.splitlines() if line.startswith("| halogen |"))
+    assert fmt_rate(amb["halogen"]["base"], 4) in row and "0.1782" in row
+    assert re.search(r"runtime of this invocation: \*\*[0-9.]+ s\*\*", text)
+    for png in ("self_detection", "true_positive", "distance", "fov", "nlos", "roc"):
+        assert (whole.out / f"{png}.png").stat().st_size > 1000
+
+
+def test_cli_refuses_to_overwrite_and_resumes(runs, tmp_path, capsys):
+    cfg, whole, _, _ = runs
+    toml = tmp_path / "tiny.toml"
+    lines = []
+    for section, body in TINY.items():
+        if section == "preset":
+            continue
+        lines.append(f"[{section}]")
+        lines += [f"{k} = {json.dumps(v)}" for k, v in body.items()]
+    toml.write_text('preset = "quick"\n' + "\n".join(lines) + "\n")
+    out = tmp_path / "copy"
+    shutil.copytree(whole.out, out)
+    assert main(["eval", "--config", str(toml), "--out", str(out), "--no-progress"]) == 1
+    assert "--resume" in capsys.readouterr().err
+    assert main(["eval", "--config", str(toml), "--out", str(out), "--resume",
+                 "--no-progress"]) == 0
+    assert "0 experiments computed, 8 resumed" in capsys.readouterr().out
+    assert main(["eval", "--config", str(toml), "--out", str(out), "--resume", "--quick",
+                 "--no-progress"]) == 1
+    assert "different configuration" in capsys.readouterr().err
