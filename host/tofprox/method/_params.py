@@ -105,6 +105,11 @@ class DetectionParams:
     interpolation: str = "auto"
 
     def __post_init__(self) -> None:
+        if isinstance(self.bin_to_distance, dict):      # e.g. from a TOML [detection] table
+            object.__setattr__(self, "bin_to_distance", BinDistanceMap(**self.bin_to_distance))
+        if not isinstance(self.bin_to_distance, BinDistanceMap):
+            raise ConfigError(f"bin_to_distance must be a BinDistanceMap or a dict of its fields, "
+                              f"got {self.bin_to_distance!r}")
         if not 0 < self.t <= 1:
             raise ConfigError(f"threshold t must be in (0, 1], got {self.t}")
         if int(self.c) != self.c or self.c < 1:
