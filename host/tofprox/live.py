@@ -138,7 +138,7 @@ class LiveProcessor:
             self.last = (hist, None, None)
             return detection_record(frame, t_mid, None, None, err)
         try:
-            det = self.detector.detect(hist, q)
+            det = self.detector.detect(hist, q, boot_counter=frame.boot_counter)
         except OutOfRangeError as exc:
             self.last = (hist, q, None)
             rec = detection_record(frame, t_mid, q, None, exc.message)

@@ -20,18 +20,22 @@ __all__ = ["frame_view", "draw_frame", "LivePlot"]
 def frame_view(model: Any, detector: Any, hist: np.ndarray, q: np.ndarray, detection: Any) -> dict:
     """The arrays to plot for one frame, in the detector's (preprocessed) units.
 
-    Returns a dict with ``bins`` (bin indices), ``observed`` (preprocessed histogram),
-    ``mu``, ``sigma`` (√V), ``flagged`` (bool, p < t) and ``distance_m``.
+    Returns a dict with ``bins`` (absolute bin indices of the detection range), ``observed``
+    (calibrated, ambient-removed, normalised histogram), ``mu``, ``sigma`` (√ of the variance
+    the detector uses, floor included), ``flagged`` (p < t), ``distance_m`` and ``bin_to_m``.
     """
-    view = detector.explain(hist, q) if hasattr(detector, "explain") else None
-    if view is None:
-        raise ConfigError("this detector cannot explain a frame for plotting")
-    out = {k: np.asarray(view[k]) for k in ("bins", "observed", "mu", "var", "p")}
-    out["sigma"] = np.sqrt(out.pop("var"))
-    out["flagged"] = out["p"] < float(view.get("t", 0.001))
-    out["distance_m"] = None if detection is None else getattr(detection, "distance_m", None)
-    out["bin_to_m"] = view.get("bin_to_m")
-    return out
+    p, h, inside = detector.likelihood(hist, q)
+    p, h = p[0], h[0]
+    first = detector.params.detection_bins[0]
+    bins = np.arange(first, first + len(p))
+    mu, var = model.expected(q)
+    cols = slice(first - model.bins[0], first - model.bins[0] + len(p))
+    var = np.maximum(var[cols], detector.variance_floor)
+    m = detector.params.bin_to_distance
+    return {"bins": bins, "observed": h, "mu": mu[cols], "sigma": np.sqrt(var),
+            "flagged": p < detector.params.t,
+            "distance_m": None if detection is None else getattr(detection, "distance_m", None),
+            "bin_to_m": (m.slope_m_per_bin, m.intercept_m)}
 
 
 def draw_frame(ax, model: Any, detector: Any, hist: np.ndarray, q: np.ndarray,

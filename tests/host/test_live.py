@@ -22,8 +22,8 @@ class StubDetector:
     def __init__(self):
         self.calls = []
 
-    def detect(self, hist, q):
-        self.calls.append((hist, q))
+    def detect(self, hist, q, boot_counter=None):
+        self.calls.append((hist, q, boot_counter))
         if q[5] > 1.0:
             raise OutOfRangeError("q6 outside the model's range")
         return StubDetection(0.123 if hist.sum() > 1000 else None)

@@ -20,7 +20,8 @@ from tofprox.interfaces import SensorConfig
 
 __all__ = ["add_config_arg", "load_config", "Settings", "sensor_config", "envelope_from",
            "grid_from", "sweep_settings_from", "eprint", "model_sensor_config",
-           "model_channel", "detection_params", "sim_options"]
+           "model_channel", "model_store_meta", "detection_params",
+           "sim_options"]
 
 
 def eprint(*args: object) -> None:
@@ -165,13 +166,19 @@ def sweep_settings_from(settings: Settings):
                          position_tol=float(s.get("position_tol", d.position_tol)))
 
 
+def model_store_meta(model) -> dict:
+    """The capture store's metadata kept in a model (``metadata["store_meta"]``), else {}."""
+    meta = getattr(model, "metadata", {}) or {}
+    stored = meta.get("store_meta", meta)
+    return stored if isinstance(stored, dict) else {}
+
+
 def model_sensor_config(model, settings: Settings) -> SensorConfig:
     """The sensor configuration the model's sweep used (falls back to ``[sensor]``).
 
     Calibration and live detection must measure exactly as the reference sweep did.
     """
-    meta = getattr(model, "metadata", {}) or {}
-    stored = meta.get("sensor_config")
+    stored = model_store_meta(model).get("sensor_config")
     if isinstance(stored, dict):
         return SensorConfig(**stored)
     return sensor_config(settings)
@@ -179,7 +186,7 @@ def model_sensor_config(model, settings: Settings) -> SensorConfig:
 
 def model_channel(model, settings: Settings) -> int:
     """The detection channel of the model's sweep (falls back to ``[sensor].channel``)."""
-    meta = getattr(model, "metadata", {}) or {}
+    meta = model_store_meta(model)
     if "channel" in meta:
         return int(meta["channel"])
     return int(settings.get("sensor.channel", 5, flag="channel"))

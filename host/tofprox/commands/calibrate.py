@@ -59,19 +59,21 @@ def find_calibration(model_path: Path, boot_counter: int, explicit: Path | None 
 
 
 def j1_q(model) -> "np.ndarray":
-    """The full 6-joint J_1 of ``model``: the base pose with the sampled joints of J[0]."""
+    """The full 6-joint J_1 of ``model`` (the first reference pose), rad."""
     import numpy as np
 
+    from tofprox.commands._common import model_store_meta
     from tofprox.errors import ConfigError
 
     meta = getattr(model, "metadata", {}) or {}
-    grid = meta.get("grid") or {}
-    base = grid.get("base_q")
+    if meta.get("first_pose_q") is not None:
+        return np.asarray(meta["first_pose_q"], dtype=np.float64)
+    base = (model_store_meta(model).get("grid") or {}).get("base_q")
     if base is None:
-        raise ConfigError("the model's metadata has no grid base pose, so J_1 is unknown",
+        raise ConfigError("the model's metadata has neither J_1 nor the sweep's base pose",
                           "rebuild the model with 'tofprox build-model' from a tofprox sweep")
     q = np.array(base, dtype=np.float64)
-    q[list(model.joint_indices)] = np.asarray(model.J[0], dtype=np.float64)
+    q[list(model.joint_indices)] = np.asarray(model.j1, dtype=np.float64)
     return q
 
 

@@ -149,12 +149,12 @@ def run_demo(out: Path, n_frames: int = 20, seed: int = 0, quick: bool = False) 
     rows = []
     example = None
     print(f"{'true (m)':>9}  detected in 3 frames (m)")
-    for d in np.arange(0.40, 0.049, -0.025):
+    for d in np.arange(0.30, 0.049, -0.025):
         obj, truth = place_on_link(finger(), distance=float(d), proximity=0.0)
         b.world.set_objects([obj])
         got = [rec["distance_m"] for rec in take(3)]
         rows.extend((truth, g) for g in got)
-        if example is None and any(g is not None for g in got) and truth < 0.25:
+        if example is None and any(g is not None for g in got) and truth < 0.16:
             example = (proc.last, truth)
         print(f"{truth:9.3f}  " + "  ".join("  none" if g is None else f"{g:6.3f}" for g in got))
     b.world.clear_objects()
