@@ -164,6 +164,11 @@ class Context:
         if name == "robot_only":
             n = cfg["self_detection"]["n_poses"]
             return robot_only(cfg, n, "robot_only"), main, main.lighting, main.three_bounce
+        if name == "grid_nodes":
+            q = grid_poses(cfg)
+            nan = np.full(len(q), np.nan)
+            scen = Scenarios(q, np.full(len(q), "", dtype=object), nan, nan.copy())
+            return scen, main, main.lighting, main.three_bounce
         if name == "tpr":
             return tpr_captures(cfg), main, main.lighting, main.three_bounce
         if name == "fov":

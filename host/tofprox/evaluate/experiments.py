@@ -53,6 +53,12 @@ def self_detection(ctx: Context) -> Result:
                      "n_reference_poses": n_poses, "fpr": r})
         arrays[f"detected_{interp}_s{k}"] = det["detected"]
     results["rows"] = rows
+    # The same detector at the reference nodes themselves (new noise, test power-up): what is
+    # left there is noise and the power cycle; the rest of the FPR above is interpolation error.
+    nodes = ctx.captures("grid_nodes")
+    at_nodes = ctx.detect(nodes, ctx.model())
+    results["fpr_at_nodes"] = rate(at_nodes["detected"])
+    arrays["detected_at_nodes"] = at_nodes["detected"]
     results["n_test_poses"] = len(caps.scen)
     results["n_rated"] = int(in_all.sum())
     fpr = {(r["interpolation"], r["subsample"]): r["fpr"]["rate"] for r in rows}

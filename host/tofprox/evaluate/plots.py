@@ -84,7 +84,8 @@ def plot_distance(num: Numbers, arr: Arrays, out: Path) -> list[Path]:
 
 def plot_fov(num: Numbers, arr: Arrays, out: Path) -> list[Path]:
     keys = [k for k in arr if k.startswith("heat_")]
-    fig, axes = plt.subplots(1, len(keys), figsize=(4 * len(keys), 3.2), squeeze=False)
+    fig, axes = plt.subplots(1, len(keys), figsize=(4 * len(keys), 3.4), squeeze=False,
+                             layout="constrained")
     for ax, key in zip(axes[0], keys):
         im = ax.imshow(arr[key], origin="lower", vmin=0, vmax=1, cmap="viridis", aspect="auto")
         ax.set_xticks(range(len(num["distances_cm"])), [f"{d:g}" for d in num["distances_cm"]])

@@ -41,6 +41,10 @@ def _self_detection(n: dict) -> list[str]:
         step = "×".join(f"{s:g}" for s in r["step_deg"])
         lines.append(f"| {r['interpolation']} | {r['subsample']} | {step} | "
                      f"{r['n_reference_poses']} | {fmt_rate(r['fpr'], 4)} |")
+    lines += ["", f"FPR at the {n['fpr_at_nodes']['n']} reference nodes themselves (fresh noise, "
+              "after the power cycle): "
+              f"{fmt_rate(n['fpr_at_nodes'], 4)}; the rest of the FPR above comes from "
+              "interpolating between nodes."]
     return lines + [""] + _claims("self_detection") + _checks(n["checks"])
 
 
