@@ -101,3 +101,14 @@ def test_run_live_writes_json_lines(tmp_path):
     buf = io.StringIO()
     n = run_live((frame(k, 0.3 * k + 0.24) for k in range(1, 6)), proc, out=buf, max_frames=3)
     assert n == 3 and len([json.loads(x) for x in buf.getvalue().splitlines()]) == 3
+
+
+def test_live_plot_needs_a_display(monkeypatch):
+    import matplotlib
+
+    from tofprox.errors import ConfigError
+    from tofprox.liveplot import LivePlot
+
+    matplotlib.use("Agg")
+    with pytest.raises(ConfigError, match="needs a display"):
+        LivePlot(None, None)
