@@ -76,6 +76,15 @@ tmf8820::MeasureConfig App::measureConfig() const {
   return m;
 }
 
+// The 188-byte calibration record borrows the plane buffer instead of the stack (it was the
+// deepest frame of the boot path, measured by simavr stack painting) or more static RAM. This is
+// safe: the plane buffer holds data only inside one readMeasurement() call (blocking dump mode:
+// all 30 packets of a measurement are read in one poll()), and the calibration is only touched
+// between measurements (boot, recovery, CONFIGURE, RESET_SENSOR, FACTORY_CALIBRATE).
+static_assert(kPlaneBufferBytes >= tmf8820::kCalibrationBytes,
+              "the calibration record is kept in the plane buffer: it must fit");
+uint8_t* App::calibrationScratch() { return plane_buffer_; }
+
 // Power-up, download if needed, range, calibration (stored, or a one-time factory calibration
 // that is then stored), configuration. A warm sensor keeps its calibration.
 Status App::bootSensor(bool force_download, bool reload_calibration) {
@@ -99,7 +108,7 @@ Status App::bootSensor(bool force_download, bool reload_calibration) {
   if (s == Status::kOk) s = applyConfig();
   if (s == Status::kOk && (!warm || reload_calibration)) {
     const uint8_t range = static_cast<uint8_t>(cfg_.range_mode);
-    uint8_t cal[tmf8820::kCalibrationBytes];
+    uint8_t* cal = calibrationScratch();
     if (loadStoredCalibration(storage_, serial_, cfg_.spad_map, range, cal)) {
       s = drv_.loadCalibration(cal);
     } else {

@@ -78,6 +78,9 @@ class App {
   tmf8820::MeasureConfig measureConfig() const;
   void measureOnce();
   void fail(tmf8820::Status status);
+  /// kCalibrationBytes of scratch for a calibration record, shared with the plane buffer
+  /// (valid between measurements only; see tofprox_app.cpp).
+  uint8_t* calibrationScratch();
   uint8_t nextSeq() { return seq_++; }
 
   tmf8820::Tmf8820 drv_;
