@@ -184,7 +184,8 @@ class SweepSettings:
 
     def __post_init__(self) -> None:
         if self.n_frames < 1 or self.settle_s < 0 or self.frame_rate_hz <= 0:
-            raise ConfigError("sweep: n_frames ≥ 1, settle_s ≥ 0 and frame_rate_hz > 0 required")
+            raise ConfigError("sweep: n_frames ≥ 1, settle_s ≥ 0 and frame_rate_hz > 0 "
+                              "required")
         if not 0 <= self.channel <= 9:
             raise ConfigError(f"sweep: channel {self.channel} is not 0..9")
 

@@ -23,8 +23,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                     "without a calibration for the current boot.")
     p.add_argument("--model", type=Path, help="reference model (.npz) [live.model]")
     p.add_argument("--robot", help="'ur:HOST' or 'sim' [robot].spec")
-    p.add_argument("--sensor", "--port", dest="sensor", help="serial port, URL or 'sim' [sensor].spec")
-    p.add_argument("-o", "--out", type=Path, help="calibration file (default MODEL.calib/boot-N.npz)")
+    p.add_argument("--sensor", "--port", dest="sensor",
+                   help="serial port, URL or 'sim' [sensor].spec")
+    p.add_argument("-o", "--out", type=Path,
+                   help="calibration file (default MODEL.calib/boot-N.npz)")
     p.add_argument("--n-frames", type=int, help="frames at J_1 [calibrate.n_frames] (50)")
     p.add_argument("--seed", type=int, help="simulator seed [sim.seed] (0)")
     add_config_arg(p)

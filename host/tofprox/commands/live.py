@@ -7,8 +7,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from tofprox.commands._common import (Settings, add_config_arg, detection_params, eprint, sim_options,
-                                      load_config, model_channel, model_sensor_config)
+from tofprox.commands._common import (Settings, add_config_arg, detection_params, eprint,
+                                      load_config, model_channel, model_sensor_config, sim_options)
 
 __all__ = ["register", "add_detection_args", "make_detector"]
 
@@ -25,7 +25,8 @@ def add_detection_args(p: argparse.ArgumentParser) -> None:
                    help="calibration file (default: MODEL.calib/boot-N.npz for the device's "
                         "current boot N) [live.calibration]")
     p.add_argument("--plot", action="store_true",
-                   help="show a live plot: histogram, expected band μ±3σ, flagged bins, distance")
+                   help="show a live plot: histogram, expected band μ±3σ, flagged bins, "
+                        "distance")
     p.add_argument("--max-frames", type=int, help="stop after this many frames")
     add_config_arg(p)
 
@@ -46,7 +47,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                     "when the sensor has been power-cycled since calibration. " + _FIELDS)
     add_detection_args(p)
     p.add_argument("--robot", help="'ur:HOST' or 'sim' [robot].spec")
-    p.add_argument("--sensor", "--port", dest="sensor", help="serial port, URL or 'sim' [sensor].spec")
+    p.add_argument("--sensor", "--port", dest="sensor",
+                   help="serial port, URL or 'sim' [sensor].spec")
     p.add_argument("--record", type=Path, help="also record frames and joint states to FILE "
                                                "(.jsonl or .jsonl.gz) for 'tofprox replay'")
     p.add_argument("--seed", type=int, help="simulator seed [sim.seed] (0)")

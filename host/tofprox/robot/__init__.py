@@ -13,13 +13,17 @@ __all__ = ["open_robot", "parse_robot_spec"]
 
 
 def parse_robot_spec(spec: str) -> tuple[str, str | None]:
-    """``"ur:HOST"`` → ``("ur", HOST)``, ``"sim"`` → ``("sim", None)``; else :class:`ConfigError`."""
+    """``"ur:HOST"`` → ``("ur", HOST)``, ``"sim"`` → ``("sim", None)``.
+
+    Anything else raises :class:`ConfigError`.
+    """
     if spec == "sim":
         return "sim", None
     if spec.startswith("ur:") and len(spec) > 3:
         return "ur", spec[3:]
     raise ConfigError(f"unknown robot {spec!r}",
-                      "use 'ur:HOST' (e.g. ur:192.168.1.10) for a UR arm or 'sim' for the simulator")
+                      "use 'ur:HOST' (e.g. ur:192.168.1.10) for a UR arm or 'sim' for the "
+                      "simulator")
 
 
 def open_robot(spec: str, envelope=None, *, world=None, clock=None, connect_timeout_s: float = 5.0,
