@@ -73,3 +73,20 @@ def test_resume_refuses_a_different_grid(tmp_path, small_config, capsys):
     assert main(["sweep", "--config", str(other), "-o", str(out), "--resume",
                  "--no-progress"]) == 1
     assert "grid differs" in capsys.readouterr().err
+
+
+def test_build_model_refuses_incomplete_sweep(tmp_path, small_config, capsys):
+    out = tmp_path / "ref.sqlite"
+    assert main(["sweep", "--config", str(small_config(n_frames=3)), "-o", str(out),
+                 "--no-progress"]) == 0
+    db = sqlite3.connect(out)
+    db.execute("DELETE FROM frames WHERE pose_index = 5")
+    db.execute("DELETE FROM poses WHERE pose_index = 5")
+    db.commit()
+    db.close()
+    assert main(["build-model", str(out), "-o", str(tmp_path / "m.npz")]) == 1
+    err = capsys.readouterr().err
+    assert "26 of 27 poses" in err and "missing pose 5" in err and "--resume" in err
+    assert main(["sweep", "--config", str(small_config(n_frames=3)), "-o", str(out), "--resume",
+                 "--no-progress"]) == 0
+    assert main(["build-model", str(out), "-o", str(tmp_path / "m.npz")]) == 0

@@ -25,6 +25,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from tofprox.errors import ConfigError
     from tofprox.method import ReferenceModel
     from tofprox.store import CaptureStore
 
@@ -37,8 +38,11 @@ def run(args: argparse.Namespace) -> int:
         for c in store.meta["grid"]["count"]:
             grid_n *= int(c)
         if n < grid_n:
-            eprint(f"warning: {store_path} holds {n} of {grid_n} poses (sweep incomplete; "
-                   "'tofprox sweep --resume' completes it)")
+            missing = sorted(set(range(grid_n)) - store.completed())
+            raise ConfigError(f"{store_path} holds {n} of {grid_n} poses: the sweep is "
+                              f"incomplete (missing pose {missing[0]}"
+                              + (f" and {len(missing) - 1} more)" if len(missing) > 1 else ")"),
+                              "complete it with 'tofprox sweep --config ... --resume'")
         model = ReferenceModel.from_store(store)
     model.save(out)
     eprint(f"model: {n} poses from {store_path} → {out}")
