@@ -8,6 +8,7 @@ and a 95 % Wilson interval.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any, Callable
 
@@ -243,7 +244,10 @@ def ablation(ctx: Context) -> Result:
         rows[name] = {"tpr": rate(ctx.detect(pos, model, **params)["detected"]),
                       "fpr": rate(ctx.detect(neg, model, **params)["detected"])}
     arrays = {"tpr_fpr": np.array([[r["tpr"]["rate"], r["fpr"]["rate"]] for r in rows.values()])}
-    return {"rows": rows}, arrays
+    ref, test = ctx.setups["main"].power_ups
+    power = {name: dataclasses.asdict(ctx.sim.power_state(k))
+             for name, k in (("reference", ref), ("test", test))}
+    return {"rows": rows, "power_states": power}, arrays
 
 
 def ambient(ctx: Context) -> Result:
@@ -262,6 +266,8 @@ def ambient(ctx: Context) -> Result:
             model = ctx.model(subsample=k, preprocess=pre, which="ambient")
             det = ctx.detect(caps, model, which="ambient", preprocess=pre)
             row[name] = rate(det["detected"])
+        # Median DC (counts/bin) over bins 1-9, before the crosstalk peak: the ambient level.
+        row["dc_counts"] = float(np.median(caps.counts[:, 1:10]))
         rows[lighting] = row
     arrays = {"fpr": np.array([[r["base"]["rate"], r["no_preprocessing"]["rate"]]
                                for r in rows.values()])}

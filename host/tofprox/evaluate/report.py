@@ -111,16 +111,22 @@ def _ablation(n: dict) -> list[str]:
     for name, r in n["rows"].items():
         lines.append(f"| {name.replace('_', ' ')} | {fmt_rate(r['tpr'])} | {p[name]['tpr']:.3f} | "
                      f"{fmt_rate(r['fpr'])} | {p[name]['fpr']:.3f} |")
+    ps = n.get("power_states", {})
+    if ps:
+        lines += ["", "Simulated sensor state (reference sweep vs test power-up): " + "; ".join(
+            f"{k}: gain {v['gain']:.4f}, time shift {v['shift']:+.4f} bin, crosstalk "
+            f"×{v['crosstalk_scale']:.3f}" for k, v in ps.items()) + "."]
     return lines
 
 
 def _ambient(n: dict) -> list[str]:
     p = PAPER["ambient"]
     lines = [f"Reference swept under {n['reference_lighting']}; FPR on robot-only poses.", "",
-             "| lighting | paper lux | FPR base (ours) | base (paper) | no preproc. (ours) | "
-             "no preproc. (paper) |", "|---|---:|---|---:|---|---:|"]
+             "| lighting | paper lux | DC (counts/bin, ours) | FPR base (ours) | base (paper) | "
+             "no preproc. (ours) | no preproc. (paper) |", "|---|---:|---:|---|---:|---|---:|"]
     for light, r in n["rows"].items():
-        lines.append(f"| {light} | {p['lux'][light]} | {fmt_rate(r['base'], 4)} | "
+        lines.append(f"| {light} | {p['lux'][light]} | {_f(r.get('dc_counts'), 0)} | "
+                     f"{fmt_rate(r['base'], 4)} | "
                      f"{p['base'][light]:.4f} | {fmt_rate(r['no_preprocessing'], 4)} | "
                      f"{p['no_preprocessing'][light]:.4f} |")
     return lines
