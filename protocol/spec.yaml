@@ -6,7 +6,7 @@
 # Wire-relevant content (everything except `doc` texts) feeds the schema hash.
 
 name: tofprox
-version: {major: 1, minor: 0}
+version: {major: 1, minor: 1}
 doc: >-
   USB-serial protocol between the tofprox sensor board (device) and the host.
   Every frame is COBS(msg_id u8, seq u8, payload, CRC-32 LE) followed by one 0x00 delimiter.
@@ -49,6 +49,7 @@ enums:
       - {name: FRAME_DECODE, value: 18, doc: "A frame from the host failed to decode. detail = decode_failure code."}
       - {name: SENSOR_STATUS, value: 19, doc: "A sensor status register is non-zero. detail = register << 8 | value."}
       - {name: NOT_CONFIGURED, value: 20, doc: "START before a successful sensor boot. detail = 0."}
+      - {name: SENSOR_NO_DATA, value: 21, doc: "The sensor never signalled the interrupt bit the firmware waited for (stuck sensor). detail = INT_STATUS bit waited for (0x08 histogram, 0x02 result)."}
   - name: decode_failure
     type: u8
     doc: Why a frame was dropped; the counter of the same name moved.
@@ -148,7 +149,7 @@ messages:
     id: 0x05
     direction: device_to_host
     size: {fixed: 2, max: 2}
-    doc: A command was accepted (and, for PING/START/STOP/CONFIGURE/RESET_SENSOR, carried out).
+    doc: A command was accepted (and, for PING/START/STOP/CONFIGURE/RESET_SENSOR/FACTORY_CALIBRATE, carried out).
     fields:
       - {name: command_id, type: u8, unit: "", doc: "Message id of the command."}
       - {name: command_seq, type: u8, unit: "", doc: "Sequence number of the command frame."}
@@ -254,4 +255,18 @@ messages:
     direction: host_to_device
     size: {fixed: 0, max: 0}
     doc: Ask for STATUS.
+    fields: []
+
+  - name: factory_calibrate
+    id: 0x88
+    direction: host_to_device
+    size: {fixed: 0, max: 0}
+    doc: >-
+      Re-run the TMF8820 factory calibration and store it in EEPROM, replacing the stored one.
+      The firmware stops measuring (send START again afterwards), calibrates with the datasheet's
+      settings (4000 kilo-iterations, the configured SPAD map, histogram dump off), then restores
+      the measurement configuration. The USER must ensure no target within 40 cm of the sensor and
+      low ambient light (the final cover glass in place). Takes up to ~4 s. ACK on success; on
+      failure NACK and ERROR CALIBRATION_FAILED (the stored calibration stays in use) or the
+      failure's code.
     fields: []

@@ -97,7 +97,8 @@ def test_defaults_rendered_into_cpp():
     (lambda r: r["messages"][1].update(id=1), "share an id"),
     (lambda r: r["messages"][0]["fields"][0].update(type="u64"), "is not one of"),
     (lambda r: r["messages"][0].pop("doc"), "'doc' is a required property"),
-    (lambda r: r["messages"][-3]["fields"][0].update(default=70000), "outside type u16"),
+    (lambda r: next(m for m in r["messages"] if m["name"] == "configure")["fields"][0].update(default=70000),
+     "outside type u16"),
     (lambda r: r["messages"][2]["fields"][0].update(type="u16"), "size says fixed 82 / max 82 bytes but the fields give fixed 83"),
     (lambda r: r["messages"][0].pop("size"), "'size' is a required property"),
 ])

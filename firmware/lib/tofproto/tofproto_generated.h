@@ -2,7 +2,7 @@
 // generated from protocol/spec.yaml — do not edit; regenerate with python tools/protogen.py
 #pragma once
 /// @file
-/// Messages of protocol tofprox 1.0: ids, structs, limits and little-endian
+/// Messages of protocol tofprox 1.1: ids, structs, limits and little-endian
 /// put/get code (never memcpy of packed structs). Header-only; C++11; no heap, no exceptions.
 
 #include <stddef.h>
@@ -14,9 +14,9 @@
 namespace tofproto {
 
 static const uint8_t kProtocolVersionMajor = 1;
-static const uint8_t kProtocolVersionMinor = 0;
+static const uint8_t kProtocolVersionMinor = 1;
 /// CRC-32 of the canonical spec (everything but doc texts); travels in HELLO.
-static const uint32_t kSchemaHash = 0xD6F0E551UL;
+static const uint32_t kSchemaHash = 0x04459731UL;
 /// Longest frame on the wire: COBS overhead and the 0x00 delimiter included.
 static const size_t kMaxFrameLen = 409;
 /// Longest payload of any message.
@@ -45,6 +45,7 @@ static const uint8_t kMsgStop = 0x84;  ///< host to device
 static const uint8_t kMsgConfigure = 0x85;  ///< host to device
 static const uint8_t kMsgResetSensor = 0x86;  ///< host to device
 static const uint8_t kMsgGetStatus = 0x87;  ///< host to device
+static const uint8_t kMsgFactoryCalibrate = 0x88;  ///< host to device
 
 /// What went wrong, in ERROR and NACK. The detail word's meaning depends on the code.
 enum class ErrorCode : uint16_t {
@@ -69,6 +70,7 @@ enum class ErrorCode : uint16_t {
   FRAME_DECODE = 18,  ///< A frame from the host failed to decode. detail = decode_failure code.
   SENSOR_STATUS = 19,  ///< A sensor status register is non-zero. detail = register << 8 | value.
   NOT_CONFIGURED = 20,  ///< START before a successful sensor boot. detail = 0.
+  SENSOR_NO_DATA = 21,  ///< The sensor never signalled the interrupt bit the firmware waited for (stuck sensor). detail = INT_STATUS bit waited for (0x08 histogram, 0x02 result).
 };
 
 inline bool isValidErrorCode(uint16_t v) {
@@ -94,6 +96,7 @@ inline bool isValidErrorCode(uint16_t v) {
     case 18:
     case 19:
     case 20:
+    case 21:
       return true;
     default:
       return false;
@@ -512,7 +515,7 @@ inline DecodeFailure decodeError(const uint8_t* p, size_t n, ErrorMsg* m) {
 static const size_t kAckFixedSize = 2;  ///< payload bytes without the variable array
 static const size_t kAckMaxSize = 2;  ///< longest payload
 
-/// ACK (0x05, device to host): A command was accepted (and, for PING/START/STOP/CONFIGURE/RESET_SENSOR, carried out).
+/// ACK (0x05, device to host): A command was accepted (and, for PING/START/STOP/CONFIGURE/RESET_SENSOR/FACTORY_CALIBRATE, carried out).
 struct AckMsg {
   uint8_t command_id;  ///< Message id of the command.
   uint8_t command_seq;  ///< Sequence number of the command frame.
@@ -1259,6 +1262,60 @@ inline DecodeFailure decodeGetStatus(const uint8_t* p, size_t n, GetStatusMsg* m
   return DecodeFailure::OK;
 }
 
+// ---- FACTORY_CALIBRATE
+
+static const size_t kFactoryCalibrateFixedSize = 0;  ///< payload bytes without the variable array
+static const size_t kFactoryCalibrateMaxSize = 0;  ///< longest payload
+
+/// FACTORY_CALIBRATE (0x88, host to device): Re-run the TMF8820 factory calibration and store it in EEPROM, replacing the stored one. The firmware stops measuring (send START again afterwards), calibrates with the datasheet's settings (4000 kilo-iterations, the configured SPAD map, histogram dump off), then restores the measurement configuration. The USER must ensure no target within 40 cm of the sensor and low ambient light (the final cover glass in place). Takes up to ~4 s. ACK on success; on failure NACK and ERROR CALIBRATION_FAILED (the stored calibration stays in use) or the failure's code.
+struct FactoryCalibrateMsg {
+  uint8_t unused_;  ///< (no fields; keeps the struct non-empty for C compatibility)
+};
+
+/// Payload bytes of `m` on the wire.
+template <class M>
+inline size_t payloadSizeFactoryCalibrate(const M& m) {
+  (void)m;
+  return kFactoryCalibrateFixedSize;
+}
+
+/// Write the fields of FACTORY_CALIBRATE before any variable array (little-endian).
+template <class Out, class M>
+inline void putFactoryCalibrateFixed(Out& out, const M& m) {
+  (void)out;
+  (void)m;
+}
+
+/// Write the whole payload of FACTORY_CALIBRATE.
+template <class Out>
+inline void putFactoryCalibratePayload(Out& out, const FactoryCalibrateMsg& m) {
+  putFactoryCalibrateFixed(out, m);
+}
+
+/// Send one FACTORY_CALIBRATE frame. Returns false (and sends nothing) if a count exceeds its maximum,
+/// otherwise the result of enc.end().
+template <class Enc>
+inline bool encodeFactoryCalibrate(Enc& enc, uint8_t seq, const FactoryCalibrateMsg& m) {
+  enc.begin(kMsgFactoryCalibrate, seq);
+  putFactoryCalibratePayload(enc, m);
+  return enc.end();
+}
+
+/// Check a FACTORY_CALIBRATE payload's length and enum values without decoding it.
+inline DecodeFailure checkFactoryCalibratePayload(const uint8_t* p, size_t n) {
+  if (n != kFactoryCalibrateFixedSize) return DecodeFailure::WRONG_LENGTH;
+  (void)p;
+  return DecodeFailure::OK;
+}
+
+/// Decode a FACTORY_CALIBRATE payload into *m (arrays past the count are zeroed).
+inline DecodeFailure decodeFactoryCalibrate(const uint8_t* p, size_t n, FactoryCalibrateMsg* m) {
+  const DecodeFailure f = checkFactoryCalibratePayload(p, n);
+  if (f != DecodeFailure::OK) return f;
+  m->unused_ = 0;
+  return DecodeFailure::OK;
+}
+
 // ---- by id
 
 /// True if `id` is a message of the spec.
@@ -1279,6 +1336,7 @@ inline bool isKnownMsgId(uint8_t id) {
     case kMsgConfigure:
     case kMsgResetSensor:
     case kMsgGetStatus:
+    case kMsgFactoryCalibrate:
       return true;
     default:
       return false;
@@ -1318,6 +1376,8 @@ inline DecodeFailure checkPayload(uint8_t id, const uint8_t* p, size_t n) {
       return checkResetSensorPayload(p, n);
     case kMsgGetStatus:
       return checkGetStatusPayload(p, n);
+    case kMsgFactoryCalibrate:
+      return checkFactoryCalibratePayload(p, n);
     default:
       return DecodeFailure::UNKNOWN_ID;
   }
@@ -1431,6 +1491,13 @@ inline DecodeFailure reencodeMessage(Enc& enc, uint8_t id, uint8_t seq, const ui
       const DecodeFailure f = decodeGetStatus(p, n, &m);
       if (f != DecodeFailure::OK) return f;
       encodeGetStatus(enc, seq, m);
+      return DecodeFailure::OK;
+    }
+    case kMsgFactoryCalibrate: {
+      FactoryCalibrateMsg m;
+      const DecodeFailure f = decodeFactoryCalibrate(p, n, &m);
+      if (f != DecodeFailure::OK) return f;
+      encodeFactoryCalibrate(enc, seq, m);
       return DecodeFailure::OK;
     }
     default:

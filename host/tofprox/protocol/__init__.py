@@ -40,6 +40,7 @@ from ._generated import (
     Configure,
     ResetSensor,
     GetStatus,
+    FactoryCalibrate,
 )
 
 __all__ = ["check_compatible", "DecoderCounters", "FrameDecoder", "encode", "encode_raw",
@@ -74,4 +75,5 @@ __all__ = ["check_compatible", "DecoderCounters", "FrameDecoder", "encode", "enc
            "Configure",
            "ResetSensor",
            "GetStatus",
+           "FactoryCalibrate",
 ]

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: MIT
 """generated from protocol/spec.yaml — do not edit; regenerate with python tools/protogen.py.
 
-Message classes and constants of protocol tofprox 1.0. Use them through
+Message classes and constants of protocol tofprox 1.1. Use them through
 :mod:`tofprox.protocol`, which adds framing (encode, FrameDecoder) and the compatibility check.
 """
 
@@ -44,12 +44,13 @@ __all__ = [
     'Configure',
     'ResetSensor',
     'GetStatus',
+    'FactoryCalibrate',
 ]
 
 #: CRC-32 of the canonical spec (everything but doc texts); travels in HELLO.
-SCHEMA_HASH = 0xD6F0E551
+SCHEMA_HASH = 0x04459731
 #: (major, minor) of protocol/spec.yaml.
-PROTOCOL_VERSION = (1, 0)
+PROTOCOL_VERSION = (1, 1)
 #: Longest frame on the wire, COBS overhead and 0x00 delimiter included, in bytes.
 MAX_FRAME_LEN = 409
 #: Longest payload of any message, in bytes.
@@ -309,6 +310,8 @@ class ErrorCode(IntEnum):
     SENSOR_STATUS = 19
     #: START before a successful sensor boot. detail = 0.
     NOT_CONFIGURED = 20
+    #: The sensor never signalled the interrupt bit the firmware waited for (stuck sensor). detail = INT_STATUS bit waited for (0x08 histogram, 0x02 result).
+    SENSOR_NO_DATA = 21
 
 
 class DecodeFailure(IntEnum):
@@ -372,6 +375,7 @@ class MessageId(IntEnum):
     CONFIGURE = 0x85
     RESET_SENSOR = 0x86
     GET_STATUS = 0x87
+    FACTORY_CALIBRATE = 0x88
 
 
 @dataclass(frozen=True)
@@ -594,7 +598,7 @@ class Error:
 
 @dataclass(frozen=True)
 class Ack:
-    """ACK (id 0x05, device to host): A command was accepted (and, for PING/START/STOP/CONFIGURE/RESET_SENSOR, carried out).
+    """ACK (id 0x05, device to host): A command was accepted (and, for PING/START/STOP/CONFIGURE/RESET_SENSOR/FACTORY_CALIBRATE, carried out).
 
     Attributes
     ----------
@@ -983,6 +987,31 @@ class GetStatus:
         return _unpack(cls, payload, seq)  # type: ignore[return-value]
 
 
+@dataclass(frozen=True)
+class FactoryCalibrate:
+    """FACTORY_CALIBRATE (id 0x88, host to device): Re-run the TMF8820 factory calibration and store it in EEPROM, replacing the stored one. The firmware stops measuring (send START again afterwards), calibrates with the datasheet's settings (4000 kilo-iterations, the configured SPAD map, histogram dump off), then restores the measurement configuration. The USER must ensure no target within 40 cm of the sensor and low ambient light (the final cover glass in place). Takes up to ~4 s. ACK on success; on failure NACK and ERROR CALIBRATION_FAILED (the stored calibration stays in use) or the failure's code.
+
+    seq : int
+        Frame sequence number (keyword only; 0..255).
+    """
+
+    MSG_ID: ClassVar[int] = 0x88
+    NAME: ClassVar[str] = 'FACTORY_CALIBRATE'
+    DIRECTION: ClassVar[str] = 'host_to_device'
+    FIXED_SIZE: ClassVar[int] = 0
+    MAX_SIZE: ClassVar[int] = 0
+    seq: int = field(default=0, kw_only=True)
+
+    def pack(self) -> bytes:
+        """The little-endian payload (no id, seq or CRC); raises ValueError/TypeError on bad values."""
+        return _pack(type(self), self)
+
+    @classmethod
+    def unpack(cls, payload: bytes, seq: int = 0) -> 'FactoryCalibrate':
+        """Decode a payload; raises PayloadError (kind wrong_length or bad_value)."""
+        return _unpack(cls, payload, seq)  # type: ignore[return-value]
+
+
 Hello._LAYOUT = (
     ('char', 'firmware_version', 16),
     ("struct", struct.Struct('<BBI'), (('protocol_major', 'u8', 0), ('protocol_minor', 'u8', 0), ('schema_hash', 'u32', 0),)),
@@ -1060,13 +1089,17 @@ GetStatus._LAYOUT = (
 )
 GetStatus._VAR = None
 GetStatus._ENUMS = ()
+FactoryCalibrate._LAYOUT = (
+)
+FactoryCalibrate._VAR = None
+FactoryCalibrate._ENUMS = ()
 
 #: Every message class, in spec order.
-MESSAGES = (Hello, Histogram, Result, Error, Ack, Nack, Log, Status, Ping, GetInfo, Start, Stop, Configure, ResetSensor, GetStatus,)
+MESSAGES = (Hello, Histogram, Result, Error, Ack, Nack, Log, Status, Ping, GetInfo, Start, Stop, Configure, ResetSensor, GetStatus, FactoryCalibrate,)
 #: Message class by id.
 MESSAGE_BY_ID = {cls.MSG_ID: cls for cls in MESSAGES}
 #: Any message of the spec.
-Message = Union[Hello, Histogram, Result, Error, Ack, Nack, Log, Status, Ping, GetInfo, Start, Stop, Configure, ResetSensor, GetStatus]
+Message = Union[Hello, Histogram, Result, Error, Ack, Nack, Log, Status, Ping, GetInfo, Start, Stop, Configure, ResetSensor, GetStatus, FactoryCalibrate]
 #: (min, max) limits of fields that have them: {(message, field): (min, max)}.
 LIMITS = {
     ('HISTOGRAM', 'channel'): (None, 9),

@@ -708,6 +708,14 @@ inline void checkFields23(const uint8_t* p, size_t n) {
   CHECK(m.rx_oversize == 13);
 }
 
+static const uint8_t kPayload24[] = {0};
+static const uint8_t kFrame24[] = {0x07, 0x88, 0x09, 0x18, 0xB8, 0x5F, 0xCB, 0x00};
+inline void checkFields24(const uint8_t* p, size_t n) {
+  tofproto::FactoryCalibrateMsg m;
+  REQUIRE(tofproto::decodeFactoryCalibrate(p, n, &m) == tofproto::DecodeFailure::OK);
+  using namespace tofproto;
+}
+
 static const MessageVector kMessages[] = {
     {"ping_empty_payload", 0x81, 1, kPayload0, 0, kFrame0, 8, checkFields0},
     {"get_info", 0x82, 2, kPayload1, 0, kFrame1, 8, checkFields1},
@@ -733,6 +741,7 @@ static const MessageVector kMessages[] = {
     {"log_empty", 0x07, 16, kPayload21, 2, kFrame21, 10, checkFields21},
     {"log_max_length", 0x07, 17, kPayload22, 98, kFrame22, 106, checkFields22},
     {"status", 0x08, 18, kPayload23, 38, kFrame23, 46, checkFields23},
+    {"factory_calibrate", 0x88, 9, kPayload24, 0, kFrame24, 8, checkFields24},
 };
 
 static const uint8_t kStream0[] = {0x07, 0x81, 0x01, 0x63, 0x8B, 0x46, 0x14, 0x00};
