@@ -239,3 +239,18 @@ def test_real_ur_rtde_against_silent_controller_does_not_hang():
     if "PORT-BUSY" in out:
         pytest.skip("127.0.0.1:30004 is in use on this machine")
     assert "ROBOT-ERROR" in out and "did not answer the RTDE handshake" in out, out
+
+
+def test_connection_lost_during_movej_is_a_clear_error_and_reconnects_next_call():
+    arm = FakeArm()
+    robot, counts = make(arm)
+
+    def lost(q, speed, accel):
+        arm.connected = False
+        raise RuntimeError("RTDE control script is not running!")
+
+    robot._ctrl.moveJ = lost
+    with pytest.raises(RobotError, match="moveJ failed: RTDE control script is not running"):
+        robot.move_to([0.0, -1.5, 0.0, -1.5, 0.0, 0.1], 0.5, 0.5)
+    robot.move_to([0.0, -1.5, 0.0, -1.5, 0.0, 0.2], 0.5, 0.5)  # reconnected, fresh interfaces
+    assert counts == {"recv": 2, "ctrl": 2} and arm.q[5] == 0.2
