@@ -169,21 +169,23 @@ def _merge(base: dict[str, Any], over: Mapping[str, Any], where: str = "") -> di
 
 
 def _num(d: Mapping[str, Any], key: str, where: str, lo: float | None = None,
-         hi: float | None = None, integer: bool = False) -> float:
+         hi: float | None = None, integer: bool = False, lo_open: bool = False) -> float:
     value = d[key]
     ok_type = isinstance(value, int) if integer else isinstance(value, (int, float))
     if isinstance(value, bool) or not ok_type:
         kind = "an integer" if integer else "a number"
         raise ConfigError(f"'{where}.{key}' must be {kind}, got {value!r}")
-    if (lo is not None and value < lo) or (hi is not None and value > hi):
+    below = lo is not None and (value <= lo if lo_open else value < lo)
+    if below or (hi is not None and value > hi) or value != value:
+        bracket = "(" if lo_open else "["
         raise ConfigError(f"'{where}.{key}' = {value!r} is out of range",
-                          f"use a value in [{lo}, {hi}]")
+                          f"use a value in {bracket}{lo}, {hi}]")
     return value
 
 
 def _num_list(d: Mapping[str, Any], key: str, where: str, length: int | None = None,
               lo: float | None = None, hi: float | None = None,
-              integer: bool = False) -> list:
+              integer: bool = False, lo_open: bool = False) -> list:
     values = d[key]
     if not isinstance(values, list) or not values:
         raise ConfigError(f"'{where}.{key}' must be a non-empty list, got {values!r}")
@@ -192,7 +194,7 @@ def _num_list(d: Mapping[str, Any], key: str, where: str, length: int | None = N
     tmp = {key: None}
     for v in values:
         tmp[key] = v
-        _num(tmp, key, where, lo, hi, integer)
+        _num(tmp, key, where, lo, hi, integer, lo_open)
     return list(values)
 
 
@@ -225,7 +227,7 @@ def _validate(cfg: dict[str, Any]) -> None:
     _num(ref, "n_frames", "reference", 2, 10000, integer=True)
     _num(ref, "calibration_frames", "reference", 1, 10000, integer=True)
     m = cfg["method"]
-    _num(m, "t", "method", 1e-300, 1)
+    _num(m, "t", "method", 0, 1, lo_open=True)
     _num(m, "c", "method", 1, 128, integer=True)
     _choice(m["interpolation"], ("kuhn", "delaunay", "nearest"), "method.interpolation")
     sd = cfg["self_detection"]
@@ -267,14 +269,14 @@ def _validate(cfg: dict[str, Any]) -> None:
     nl = cfg["nlos"]
     _choice(nl["finish"], ("taped", "bare"), "nlos.finish")
     _num_list(nl, "proximities_cm", "nlos", None, 0, 20)
-    _num_list(nl, "t_values", "nlos", None, 1e-300, 1)
+    _num_list(nl, "t_values", "nlos", None, 0, 1, lo_open=True)
     missing = [p for p in nl["proximities_cm"] if p not in fov["proximities_cm"]]
     if missing:
         raise ConfigError(f"'nlos.proximities_cm' {missing} are not in 'fov.proximities_cm'",
                           "the NLOS objects are the field-of-view captures at those proximities "
                           "(paper §V-G); add them to fov.proximities_cm")
     roc = cfg["roc"]
-    _num_list(roc, "t_values", "roc", None, 1e-300, 1)
+    _num_list(roc, "t_values", "roc", None, 0, 1, lo_open=True)
     _num_list(roc, "c_values", "roc", None, 1, 128, integer=True)
     for a in cfg["ablation"]["conditions"]:
         _choice(a, ("base", "no_preprocessing", "no_calibration", "no_trimming"),
