@@ -123,8 +123,12 @@ class Context:
 
     def _render_chunked(self, name: str, q: np.ndarray, scen: Scenarios | None, *,
                         lighting: str, finish: str, power_up: int, three_bounce: bool,
-                        n_frames: int) -> dict[str, np.ndarray]:
-        """Render rows in chunks, reusing chunks already in the cache; concatenates the chunks."""
+                        n_frames: int, noise: str | None = None) -> dict[str, np.ndarray]:
+        """Render rows in chunks, reusing chunks already in the cache; concatenates the chunks.
+
+        ``noise`` names the Poisson noise stream (default: the data set's name); data sets that
+        share it differ only in what was rendered, not in the noise draw.
+        """
         size = self.cfg["run"]["chunk"]
         n = len(q)
         n_chunks = max(1, math.ceil(n / size))
@@ -135,7 +139,7 @@ class Context:
             rows = slice(i * size, min(n, (i + 1) * size))
             part = self.store.load_chunk(name, i)
             if part is None:
-                rng = stream_rng(self.cfg.seed, "render", name, i)
+                rng = stream_rng(self.cfg.seed, "render", noise or name, i)
                 sub = scen.subset(np.arange(n)[rows]) if scen is not None else None
                 part = self.sim.render(q[rows], sub, lighting=lighting, finish=finish,
                                        power_up=power_up, three_bounce=three_bounce,
@@ -150,9 +154,11 @@ class Context:
         """A test data set by name (see :meth:`_scenarios_for`)."""
         if name not in self._captures:
             scen, setup, lighting, three_bounce = self._scenarios_for(name)
+            # Three-bounce on/off captures share their noise, so they differ only in the paths.
+            noise = "nlos_objects" if name.startswith("nlos_objects_") else None
             out = self._render_chunked(name, scen.q, scen, lighting=lighting, finish=setup.finish,
                                        power_up=setup.power_ups[1], three_bounce=three_bounce,
-                                       n_frames=1)
+                                       n_frames=1, noise=noise)
             self._captures[name] = Captures(scen, out["counts"][:, 0, :], out["truth_m"],
                                             out["onchip_m"])
         return self._captures[name]
