@@ -128,6 +128,7 @@ def distance(ctx: Context) -> Result:
         "baseline_max_cm": float(np.nanmax(best) * 100) if reported.any() else math.nan,
         "baseline_share_within_blind_spot": rate(best[reported] <= blind),
         "n_truth_beyond_blind_spot": int((truth > blind).sum()),
+        "ours_within_2cm": rate(np.abs(ours[np.isfinite(ours)] - truth[np.isfinite(ours)]) <= 0.02),
     }
     arrays = {"truth_m": truth, "ours_m": ours, "baseline_m": best, "onchip_m": onchip,
               "kind": caps.scen.kind.astype(str)}

@@ -71,6 +71,7 @@ def _distance(n: dict) -> list[str]:
             f"| MAE, our method (cm, over {o['n']} detections) | {_f(o['mae'])} | {p['mae_cm']} |",
             f"| median abs. error, our method (cm) | {_f(o['median'])} | – |",
             f"| bias, our method (cm) | {_f(o['bias'])} | – |",
+            f"| detections within 2 cm of the truth | {fmt_rate(n.get('ours_within_2cm'))} | – |",
             f"| MAE, on-chip best of two (cm, {b['n']} captures) | {_f(b['mae'])} | – |",
             f"| largest on-chip estimate (cm) | {_f(n['baseline_max_cm'])} | "
             f"≈{p['baseline_max_cm']:g} (never beyond) |",
@@ -132,6 +133,36 @@ def _ambient(n: dict) -> list[str]:
     return lines
 
 
+def _summary(results: dict[str, dict]) -> list[str]:
+    """The headline numbers of the paper beside ours (rows only for experiments that ran)."""
+    rows = []
+    if "true_positive" in results:
+        rows.append(("TPR, all object captures", fmt_rate(results["true_positive"]["tpr"]),
+                     f"{PAPER['true_positive']['tpr']:.3f}"))
+    if "distance" in results:
+        rows.append(("distance MAE (cm)", _f(results["distance"]["ours_cm"]["mae"]),
+                     f"{PAPER['distance']['mae_cm']}"))
+        rows.append(("largest on-chip best-of-two estimate (cm)",
+                     _f(results["distance"]["baseline_max_cm"]),
+                     f"≈{PAPER['distance']['baseline_max_cm']:g}"))
+    if "ablation" in results:
+        for name, r in results["ablation"]["rows"].items():
+            p = PAPER["ablation"][name]
+            rows.append((f"{name.replace('_', ' ')}: TPR / FPR",
+                         f"{fmt_rate(r['tpr'])} / {fmt_rate(r['fpr'])}",
+                         f"{p['tpr']:.3f} / {p['fpr']:.3f}"))
+    if "ambient" in results:
+        for light, r in results["ambient"]["rows"].items():
+            rows.append((f"ambient {light}: FPR base / no preprocessing",
+                         f"{fmt_rate(r['base'], 4)} / {fmt_rate(r['no_preprocessing'], 4)}",
+                         f"{PAPER['ambient']['base'][light]:.4f} / "
+                         f"{PAPER['ambient']['no_preprocessing'][light]:.4f}"))
+    if not rows:
+        return []
+    return (["## Summary", "", "| quantity | ours | paper |", "|---|---|---|"]
+            + [f"| {a} | {b} | {c} |" for a, b, c in rows])
+
+
 SECTIONS = {
     "self_detection": ("1. Self-detection rate vs reference sampling density", _self_detection,
                        "self_detection.png"),
@@ -175,6 +206,7 @@ def render_report(results: dict[str, dict], meta: dict[str, Any]) -> str:
     if times:
         lines.append("- per experiment (s, incl. rendering it triggered): " + ", ".join(
             f"{k} {v:.1f}" for k, v in times.items()))
+    lines += [""] + _summary(results)
     lines.append("")
     for name, (title, fn, png) in SECTIONS.items():
         lines += [f"## {title}", ""]
