@@ -31,3 +31,10 @@ def test_result_roundtrip_and_no_temp_files(tmp_path):
     numbers, arrays = s.load_result("roc")
     assert numbers == {"tpr": 0.5, "n": 3} and arrays["a"].sum() == 3
     assert not list(tmp_path.rglob("*.tmp"))
+
+
+def test_resume_refuses_results_of_other_code(tmp_path):
+    OutputStore(tmp_path, "d", {}, "full", resume=False, code="aaaa")
+    with pytest.raises(ConfigError, match="other simulator/method/evaluation code"):
+        OutputStore(tmp_path, "d", {}, "full", resume=True, code="bbbb")
+    OutputStore(tmp_path, "d", {}, "full", resume=True, code="aaaa")

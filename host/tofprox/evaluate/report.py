@@ -197,7 +197,8 @@ def render_report(results: dict[str, dict], meta: dict[str, Any]) -> str:
         "stand beside them for comparison.",
         "",
         f"- preset: **{meta['preset']}**, config: `{meta['config']}`, seed {meta['seed']}, "
-        f"config digest `{meta['digest']}`",
+        f"config digest `{meta['digest']}`, code fingerprint `{meta.get('code', '')}` "
+        "(tofprox.sim, tofprox.method, tofprox.evaluate)",
         f"- runtime of this invocation: **{meta['runtime_s']:.1f} s**"
         + (f" (resumed; loaded from an earlier run: {', '.join(meta['resumed'])})"
            if meta.get("resumed") else ""),

@@ -15,7 +15,7 @@ from tofprox.evaluate.context import Context
 from tofprox.evaluate.experiments import EXPERIMENT_FUNCS
 from tofprox.evaluate.plots import PLOTTERS
 from tofprox.evaluate.report import render_report
-from tofprox.evaluate.store import OutputStore, atomic_write_bytes
+from tofprox.evaluate.store import OutputStore, atomic_write_bytes, code_fingerprint
 
 __all__ = ["run_evaluation", "EvalRun"]
 
@@ -70,7 +70,7 @@ def run_evaluation(cfg: EvalConfig, out: str | Path, resume: bool = False,
         If ``out`` holds an evaluation and ``resume`` is false, or one of another configuration.
     """
     t0 = time.perf_counter()
-    store = OutputStore(out, cfg.digest(), cfg.data, cfg.preset, resume)
+    store = OutputStore(out, cfg.digest(), cfg.data, cfg.preset, resume, code=code_fingerprint())
     ctx = Context(cfg, store, progress=progress)
     run = EvalRun(out=Path(out))
     names = [n for n in EXPERIMENT_FUNCS if n in cfg["experiments"]["run"]]
@@ -95,6 +95,7 @@ def run_evaluation(cfg: EvalConfig, out: str | Path, resume: bool = False,
             PLOTTERS[name](numbers, arrays, out)
     run.runtime_s = time.perf_counter() - t0
     meta = {"preset": cfg.preset, "config": cfg.source, "seed": cfg.seed, "digest": store.digest,
+            "code": store.code,
             "runtime_s": run.runtime_s, "resumed": run.resumed,
             "experiment_runtime_s": {n: run.results[n]["runtime_s"] for n in names}}
     text = render_report(run.results, meta)

@@ -16,6 +16,7 @@ either a whole file or none. A resumed run skips finished experiments and finish
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import tempfile
@@ -26,7 +27,7 @@ import numpy as np
 
 from tofprox.errors import ConfigError
 
-__all__ = ["OutputStore", "atomic_write_bytes"]
+__all__ = ["OutputStore", "atomic_write_bytes", "code_fingerprint"]
 
 _MANIFEST_VERSION = 1
 
@@ -69,9 +70,10 @@ class OutputStore:
     """
 
     def __init__(self, root: str | Path, digest: str, config: dict[str, Any], preset: str,
-                 resume: bool) -> None:
+                 resume: bool, code: str = "") -> None:
         self.root = Path(root)
         self.digest = digest
+        self.code = code
         manifest = self.root / "manifest.json"
         if manifest.exists():
             try:
@@ -88,10 +90,15 @@ class OutputStore:
                     f"{self.root} holds an evaluation of a different configuration "
                     f"(digest {old.get('digest')}, this one {digest})",
                     "resume with the same --config and --quick setting, or choose another --out")
+            if old.get("code", "") != code:
+                raise ConfigError(
+                    f"{self.root} was computed by other simulator/method/evaluation code "
+                    f"(fingerprint {old.get('code')}, now {code}); mixing them would not be "
+                    "reproducible", "choose another --out directory")
         else:
             self.root.mkdir(parents=True, exist_ok=True)
-            body = {"version": _MANIFEST_VERSION, "digest": digest, "preset": preset,
-                    "config": config}
+            body = {"version": _MANIFEST_VERSION, "digest": digest, "code": code,
+                    "preset": preset, "config": config}
             atomic_write_bytes(manifest, lambda f: f.write(
                 json.dumps(body, indent=2, sort_keys=True).encode()))
 
@@ -140,6 +147,17 @@ class OutputStore:
         with np.load(self.result_path(experiment, ".npz"), allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files}
         return numbers, arrays
+
+
+def code_fingerprint(packages: tuple[str, ...] = ("sim", "method", "evaluate")) -> str:
+    """A short hash of the source of the packages whose code determines the results."""
+    base = Path(__file__).resolve().parents[1]
+    h = hashlib.sha256()
+    for pkg in packages:
+        for path in sorted((base / pkg).rglob("*.py")):
+            h.update(str(path.relative_to(base)).encode())
+            h.update(path.read_bytes())
+    return h.hexdigest()[:16]
 
 
 def _json_default(obj: Any) -> Any:
