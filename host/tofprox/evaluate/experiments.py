@@ -60,6 +60,19 @@ def self_detection(ctx: Context) -> Result:
     at_nodes = ctx.detect(nodes, ctx.model())
     results["fpr_at_nodes"] = rate(at_nodes["detected"])
     arrays["detected_at_nodes"] = at_nodes["detected"]
+    # FPR of the full-density model by how far a pose lies from its nearest grid node (largest
+    # per-joint distance, in grid steps: 0 = on a node, 0.5 = the middle of a cell).
+    g = cfg.grid_rad()
+    u = (caps.scen.q[:, g["joints"]] - np.asarray(g["start"])) / np.asarray(g["step"])
+    off_node = np.abs(u - np.round(u)).max(axis=1)
+    interp = cfg["method"]["interpolation"]
+    if interp not in sd["interpolations"]:
+        interp = sd["interpolations"][0]
+    edges = np.linspace(0.0, 0.5, 6)
+    results["fpr_by_node_distance"] = {
+        "edges_steps": edges.tolist(), "interpolation": interp,
+        "rates": binned_rate(off_node, raw[(interp, 1)]["detected"], edges)}
+    arrays["off_node_steps"] = off_node
     results["n_test_poses"] = len(caps.scen)
     results["n_rated"] = int(in_all.sum())
     fpr = {(r["interpolation"], r["subsample"]): r["fpr"]["rate"] for r in rows}

@@ -45,6 +45,14 @@ def _self_detection(n: dict) -> list[str]:
               "after the power cycle): "
               f"{fmt_rate(n['fpr_at_nodes'], 4)}; the rest of the FPR above comes from "
               "interpolating between nodes."]
+    nd = n.get("fpr_by_node_distance")
+    if nd:
+        e = nd["edges_steps"]
+        lines += ["", f"FPR ({nd['interpolation']}, full grid, all test poses) by distance from the "
+                  "nearest node (largest per-joint offset, grid steps):", "",
+                  "| " + " | ".join(f"{a:.1f}–{b:.1f}" for a, b in zip(e, e[1:])) + " |",
+                  "|" + "---|" * (len(e) - 1),
+                  "| " + " | ".join(fmt_rate(r) for r in nd["rates"]) + " |"]
     return lines + [""] + _claims("self_detection") + _checks(n["checks"])
 
 
