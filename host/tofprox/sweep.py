@@ -322,11 +322,14 @@ def capture_frames(frames: Iterator[Frame], n: int, channel: int, not_before: fl
 
 
 def run_sweep(plan: SweepPlan, robot: Robot, sensor: Sensor, store, clock: Clock,
-              progress: bool = True, on_pose: Callable[[int], None] | None = None) -> int:
+              progress: bool = True, on_pose: Callable[[int], None] | None = None,
+              latency_s: float = 0.0) -> int:
     """Visit every pose of ``plan`` not yet in ``store`` and store its frames.
 
     The plan is checked against the envelope (including the robot's current position) before
-    any motion. Returns the number of poses captured in this run.
+    any motion. ``latency_s`` is the fixed delay from a frame's ``t_end_us`` to its reception
+    (see :class:`ClockSync`); it keeps frames that started before settling from passing as
+    settled. Returns the number of poses captured in this run.
     """
     from tqdm import tqdm
 
@@ -344,7 +347,7 @@ def run_sweep(plan: SweepPlan, robot: Robot, sensor: Sensor, store, clock: Clock
                               | {info.boot_counter}))
         boot = info.boot_counter
     frames = iter(sensor.frames())
-    sync = ClockSync()
+    sync = ClockSync(latency_s=latency_s)
     bar = tqdm(total=plan.grid.n_poses, initial=len(done), unit="pose", disable=not progress,
                desc="sweep", dynamic_ncols=True)
     captured = 0

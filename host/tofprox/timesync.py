@@ -211,10 +211,12 @@ def readout_latency_s(i2c_khz: int, channel: int, serial_s: float = 0.001) -> fl
 
     The firmware stamps ``t_end_us`` when ranging is done and sends a channel's HISTOGRAM once
     that channel's MSB packet (sub-packet ``20 + channel`` of 30, tmf8820.md §9.3) has been
-    read. Each packet is an interrupt clear plus a 135-byte read, ≈ 143 bytes × 9 bits at the
-    I2C clock. This is an estimate from the datasheet's packet layout (not measured on a
-    board): override it with ``[live] latency_s`` once measured.
+    read. Per packet: ≈162 bytes on the bus (4,864 readout bytes per frame / 30 packets) at 9
+    bits per byte, plus ≈2.2 ms of firmware work (INT polling, clearing, trimming, framing) —
+    both figures from the firmware running in simavr (``tools/bench_firmware_sim.py``: 175 ms
+    busy per frame at 400 kHz, 109 ms at 1 MHz). Not measured on a board: override it with
+    ``[live] latency_s`` once measured.
     """
     packets = 21 + int(channel)
-    per_packet_s = 143 * 9 / (float(i2c_khz) * 1000.0)
+    per_packet_s = 162 * 9 / (float(i2c_khz) * 1000.0) + 0.0022
     return packets * per_packet_s + serial_s

@@ -80,8 +80,11 @@ def j1_q(model) -> "np.ndarray":
 
 
 def calibrate_with(model, robot, sensor, clock, settle_s: float, speed: float, accel: float,
-                   n_frames: int, channel: int):
-    """Move to J_1, take ``n_frames`` frames of ``channel``, return the Calibration."""
+                   n_frames: int, channel: int, latency_s: float = 0.0):
+    """Move to J_1, take ``n_frames`` frames of ``channel`` started after settling, calibrate.
+
+    ``latency_s``: fixed ``t_end_us`` → reception delay (see :class:`ClockSync`).
+    """
     import numpy as np
 
     from tofprox.method import calibrate
@@ -92,7 +95,8 @@ def calibrate_with(model, robot, sensor, clock, settle_s: float, speed: float, a
     q1 = j1_q(model)
     robot.move_to(q1, speed, accel)
     clock.sleep(settle_s)
-    frames = capture_frames(iter(sensor.frames()), n_frames, channel, clock.now(), ClockSync(),
+    frames = capture_frames(iter(sensor.frames()), n_frames, channel, clock.now(),
+                            ClockSync(latency_s=latency_s),
                             info.boot_counter)
     hists = np.stack([f.histogram() for f in frames])
     return calibrate(model, hists, info.boot_counter)
@@ -110,13 +114,15 @@ def run(args: argparse.Namespace) -> int:
     with open_backends(s.get("robot.spec", flag="robot", required=True),
                        s.get("sensor.spec", flag="sensor", required=True), envelope=envelope,
                        **sim_options(s)) as b:
-        b.sensor.configure(model_sensor_config(model, s))
+        cfg = model_sensor_config(model, s)
+        b.sensor.configure(cfg)
         calib = calibrate_with(model, b.robot, b.sensor, b.clock,
                                settle_s=float(s.get("calibrate.settle_s", 1.0)),
                                speed=float(s.get("calibrate.speed", 0.5)),
                                accel=float(s.get("calibrate.accel", 0.5)),
                                n_frames=int(s.get("calibrate.n_frames", 50, flag="n_frames")),
-                               channel=channel)
+                               channel=channel,
+                               latency_s=b.transport_latency_s(cfg.i2c_khz, channel))
     out = Path(s.get("calibrate.out", flag="out") or calibration_path(model_path,
                                                                       calib.boot_counter))
     out.parent.mkdir(parents=True, exist_ok=True)

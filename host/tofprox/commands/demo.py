@@ -105,7 +105,8 @@ def run_demo(out: Path, n_frames: int = 20, seed: int = 0, quick: bool = False) 
            f"(≈{plan.estimate_s() / 60:.0f} min of robot time, simulated)")
     t = time.monotonic()
     with CaptureStore.create(store_path, meta) as store:
-        run_sweep(plan, b.robot, b.sensor, store, b.clock, progress=True)
+        run_sweep(plan, b.robot, b.sensor, store, b.clock, progress=True,
+                  latency_s=b.transport_latency_s(cfg.i2c_khz, 5))
     t_sweep = time.monotonic() - t
 
     eprint("[2/5] build-model")
@@ -117,7 +118,8 @@ def run_demo(out: Path, n_frames: int = 20, seed: int = 0, quick: bool = False) 
     boot = b.sensor.hello().boot_counter
     eprint(f"[3/5] sensor power-cycled (boot {boot}): calibrate at J_1 with 50 frames")
     calib = calibrate_with(model, b.robot, b.sensor, b.clock, settle_s=0.5, speed=1.0,
-                           accel=2.0, n_frames=50, channel=5)
+                           accel=2.0, n_frames=50, channel=5,
+                           latency_s=b.transport_latency_s(cfg.i2c_khz, 5))
     cpath = calibration_path(model_path, calib.boot_counter)
     cpath.parent.mkdir(parents=True, exist_ok=True)
     calib.save(cpath)

@@ -117,7 +117,8 @@ def run_from_settings(s: Settings) -> int:
             t0 = time.monotonic()
             sim_t0 = b.clock.now()
             n = run_sweep(plan, b.robot, b.sensor, store, b.clock,
-                          progress=not getattr(s.args, "no_progress", False))
+                          progress=not getattr(s.args, "no_progress", False),
+                          latency_s=b.transport_latency_s(cfg.i2c_khz, settings.channel))
             wall = time.monotonic() - t0
             total = len(store)
         rate = n / wall if wall > 0 else float("inf")
