@@ -37,9 +37,16 @@ def test_sigkill_then_resume(tmp_path, small_config):
     assert proc.poll() is None, "sweep finished before it could be killed; enlarge the grid"
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait(10)
+    db = sqlite3.connect(out)
+    assert db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+    orphans = db.execute("SELECT COUNT(*) FROM frames WHERE pose_index NOT IN "
+                         "(SELECT pose_index FROM poses)").fetchone()[0]
+    assert orphans == 0  # no half-written pose
+    db.close()
     with CaptureStore(out, readonly=True) as st:
         before = {i: h.copy() for i, _, h in st.poses()}
     assert 10 <= len(before) < 100
+    print(f"\nSIGKILL after {len(before)} of 100 poses; resuming")
 
     # Without --resume the existing store is refused, and nothing is touched.
     assert main(["sweep", "--config", str(cfg), "-o", str(out), "--no-progress"]) == 1
