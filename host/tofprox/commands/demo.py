@@ -36,7 +36,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "demo", help="run the whole chain on the simulator (no hardware): sweep, model, "
                      "calibrate, detect an approaching finger, write a PNG",
-        description=__doc__.split("\n\n", 1)[1] if __doc__ else None,
+        description="The whole chain on the simulator, no hardware needed (about 20 s):\n\n"
+                    + (__doc__.split("\n\n", 1)[1] if __doc__ else ""),
         formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", type=Path, default=Path("tofprox-demo"),
                    help="output folder (default ./tofprox-demo): store, model, calibration, PNG")
