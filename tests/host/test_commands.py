@@ -17,7 +17,7 @@ def test_every_command_has_help(capsys):
             main([name, "--help"])
         assert exc.value.code == 0
         out = capsys.readouterr().out
-        assert f"usage: tofprox {name}" in out and "--config" in out or name == "demo"
+        assert f"usage: tofprox {name}" in out and "--config" in out
 
 
 def test_info_on_sim(capsys):

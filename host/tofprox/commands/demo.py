@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tofprox.commands._common import eprint
+from tofprox.commands._common import Settings, add_config_arg, eprint, load_config
 
 __all__ = ["register", "run_demo", "DEMO_GRID_DEG"]
 
@@ -39,17 +39,23 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="The whole chain on the simulator, no hardware needed (about 20 s):\n\n"
                     + (__doc__.split("\n\n", 1)[1] if __doc__ else ""),
         formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--out", type=Path, default=Path("tofprox-demo"),
-                   help="output folder (default ./tofprox-demo): store, model, calibration, PNG")
-    p.add_argument("--n-frames", type=int, default=20, help="frames per sweep pose (default 20)")
-    p.add_argument("--seed", type=int, default=0, help="simulator seed (default 0)")
-    p.add_argument("--quick", action="store_true",
-                   help="a coarser grid (60° steps) for a smoke run in a few seconds")
+    p.add_argument("--out", type=Path,
+                   help="output folder (default ./tofprox-demo): store, model, calibration, PNG "
+                        "[demo.out]")
+    p.add_argument("--n-frames", type=int, help="frames per sweep pose [demo.n_frames] (20)")
+    p.add_argument("--seed", type=int, help="simulator seed [demo.seed] (0)")
+    p.add_argument("--quick", action="store_true", default=None,
+                   help="a coarser grid (60° steps) for a smoke run in a few seconds [demo.quick]")
+    add_config_arg(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    run_demo(args.out, n_frames=args.n_frames, seed=args.seed, quick=args.quick)
+    s = Settings(args, load_config(args.config))
+    run_demo(Path(s.get("demo.out", "tofprox-demo", flag="out")),
+             n_frames=int(s.get("demo.n_frames", 20, flag="n_frames")),
+             seed=int(s.get("demo.seed", 0, flag="seed")),
+             quick=bool(s.get("demo.quick", False, flag="quick")))
     return 0
 
 
