@@ -165,7 +165,7 @@ uint8_t Emulator::readReg(uint8_t reg) {
     case 0x02: return opt_.app_patch;
     case 0x03: return opt_.app_build;
     case 0x04: return 0x00;
-    case 0x07: return has_calib_ ? 0x00 : 0x31;
+    case 0x07: return has_calib_ ? calib_[0xB8] : 0x31;
     case 0x08: return cmd_stat_;
     case 0x09: return prev_cmd_;
     case 0x19: return active_range_;

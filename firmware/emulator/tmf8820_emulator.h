@@ -107,6 +107,14 @@ class Emulator {
   void nackNext(uint32_t count, uint32_t after = 0);  ///< NACK `count` transactions after `after`
   void setStuck(bool stuck) { stuck_ = stuck; }       ///< stop publishing packets/results
   void corruptNextWram(uint32_t count) { corrupt_wram_ = count; }  ///< flip a bit on receipt
+  /// The scene the next factory calibrations (0x20) see, kept over power cycles: crosstalk of
+  /// zone z = 1000 + 37 z + SPAD map + `crosstalk_offset`; `status` goes to byte 0xB8 of the
+  /// result and to CALIBRATION_STATUS (0x07), non-zero = failed (e.g. a target within 40 cm).
+  void setCalibrationScene(uint32_t crosstalk_offset, uint8_t status) {
+    calib_offset_ = crosstalk_offset;
+    calib_status_ = status;
+  }
+  uint32_t calibrationsRun() const { return calibrations_run_; }  ///< 0x20 commands completed
   void setTransactionHook(TransactionHook hook, void* user) { hook_ = hook; hook_user_ = user; }
 
   // --- inspection
@@ -182,6 +190,8 @@ class Emulator {
   uint8_t common_[188] = {};
   uint8_t calib_[188] = {};
   bool has_calib_ = false;
+  uint32_t calib_offset_ = 0, calibrations_run_ = 0;  // scene: not reset by powerOn()
+  uint8_t calib_status_ = 0;
   uint8_t window_[0xC0] = {};  // 0x20..0xDF
   Window window_kind_ = Window::kNone;
   uint16_t period_ms_ = 33, kilo_iter_ = 537;

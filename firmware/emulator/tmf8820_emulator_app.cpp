@@ -123,14 +123,15 @@ void Emulator::appFinishCommand() {
         }
         break;
       }
-      case 0x20: {  // FACTORY_CALIBRATION: made-up crosstalk, status byte 0 = success
+      case 0x20: {  // FACTORY_CALIBRATION: made-up crosstalk, status byte (0 = success) from the scene
         std::memset(calib_, 0, sizeof(calib_));
         put16(calib_ + 0x06, kilo_iter_);
-        for (int z = 0; z < 9; ++z) put32(calib_ + 0x3C + 4 * z, 1000u + 37u * z + spad_map_);
+        for (int z = 0; z < 9; ++z) put32(calib_ + 0x3C + 4 * z, 1000u + 37u * z + spad_map_ + calib_offset_);
         for (int z = 0; z < 9; ++z) put32(calib_ + 0x94 + 4 * z, 4000u);
         put32(calib_ + 0x90, 4000u);
-        calib_[0xB8] = 0;
+        calib_[0xB8] = calib_status_;
         has_calib_ = true;
+        ++calibrations_run_;
         break;
       }
       case 0x6E: case 0x6F:

@@ -60,6 +60,9 @@ void tmf8820_emu_set_histogram_fn(tmf8820_emu* emu, tmf8820_emu_histogram_fn fn,
 void tmf8820_emu_nack_next(tmf8820_emu* emu, uint32_t count, uint32_t after) { emu->emu.nackNext(count, after); }
 void tmf8820_emu_set_stuck(tmf8820_emu* emu, int stuck) { emu->emu.setStuck(stuck != 0); }
 void tmf8820_emu_corrupt_next_wram(tmf8820_emu* emu, uint32_t count) { emu->emu.corruptNextWram(count); }
+void tmf8820_emu_set_calibration_scene(tmf8820_emu* emu, uint32_t crosstalk_offset, uint8_t status) {
+  emu->emu.setCalibrationScene(crosstalk_offset, status);
+}
 uint32_t tmf8820_emu_packets_published(const tmf8820_emu* emu) { return emu->emu.stats().packets_published; }
 uint32_t tmf8820_emu_results_published(const tmf8820_emu* emu) { return emu->emu.stats().results_published; }
 uint32_t tmf8820_emu_bl_checksum_errors(const tmf8820_emu* emu) { return emu->emu.stats().bl_checksum_errors; }

@@ -39,6 +39,8 @@ void tmf8820_emu_set_histogram_fn(tmf8820_emu* emu, tmf8820_emu_histogram_fn fn,
 void tmf8820_emu_nack_next(tmf8820_emu* emu, uint32_t count, uint32_t after);
 void tmf8820_emu_set_stuck(tmf8820_emu* emu, int stuck);
 void tmf8820_emu_corrupt_next_wram(tmf8820_emu* emu, uint32_t count);
+/* Scene of the next factory calibrations: crosstalk offset and status byte (0 = success). */
+void tmf8820_emu_set_calibration_scene(tmf8820_emu* emu, uint32_t crosstalk_offset, uint8_t status);
 
 uint32_t tmf8820_emu_packets_published(const tmf8820_emu* emu);
 uint32_t tmf8820_emu_results_published(const tmf8820_emu* emu);

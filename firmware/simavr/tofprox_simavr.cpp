@@ -10,7 +10,7 @@
 //   STATS key=value ...                 answer to "stats"
 //   OK <command> / ERR <why>            answers to the other commands
 // stdin takes commands, one per line: stats | nack COUNT [AFTER] | stuck 0|1 | corrupt COUNT |
-//   power-cycle | quit.
+//   calibration OFFSET STATUS | power-cycle | quit.
 #include <errno.h>
 #include <fcntl.h>
 #include <poll.h>
@@ -305,6 +305,9 @@ class Harness {
     } else if (w == "corrupt" && k >= 2) {
       tmf8820_emu_corrupt_next_wram(emu_, static_cast<uint32_t>(a));
       printf("OK corrupt %lu\n", a);
+    } else if (w == "calibration" && k >= 3 && b <= 0xFF) {
+      tmf8820_emu_set_calibration_scene(emu_, static_cast<uint32_t>(a), static_cast<uint8_t>(b));
+      printf("OK calibration offset %lu status %lu\n", a, b);
     } else if (w == "power-cycle") {
       powerCycle();
       printf("OK power-cycle %u\n", power_cycles_);
@@ -312,7 +315,7 @@ class Harness {
       quit(0);
     } else {
       printf("ERR unknown command '%s' (stats | nack COUNT [AFTER] | stuck 0|1 | corrupt COUNT | "
-             "power-cycle | quit)\n", cmd.c_str());
+             "calibration OFFSET STATUS(0-255) | power-cycle | quit)\n", cmd.c_str());
     }
   }
 

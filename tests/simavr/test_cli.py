@@ -38,3 +38,26 @@ def test_info_and_stream_against_the_emulated_firmware(simavr, tmp_path):
         # exactly one fed frame's channel 5, bins 1..80
         assert (fed[:, 5, 1:81] == np.asarray(f["counts"])).all(axis=1).sum() == 1
     assert [f["seq"] for f in frames] == sorted(f["seq"] for f in frames)
+
+
+def test_factory_calibrate_needs_yes_then_calibrates_the_emulated_firmware(simavr, tmp_path):
+    dev = simavr(eeprom=tmp_path / "eeprom.bin", open_port=False)
+
+    refused = tofprox("factory-calibrate", "--port", str(dev.link))
+    assert refused.returncode == 2, refused.stdout + refused.stderr
+    assert "no object within 40 cm" in refused.stderr and "--yes" in refused.stderr
+    dev.stats()  # the harness still answers; nothing was sent to the firmware
+    assert dev.stats()["uart_rx"] == 0
+
+    booted = tofprox("info", "--port", str(dev.link))  # first boot: calibrates once, stores it
+    assert booted.returncode == 0, booted.stdout + booted.stderr + dev.stderr_text()
+    dev.harness("calibration 500 5")  # now the sensor rejects it (e.g. a target in view)
+    failed = tofprox("factory-calibrate", "--port", str(dev.link), "--yes")
+    assert failed.returncode == 1, failed.stdout + failed.stderr + dev.stderr_text()
+    assert "CALIBRATION_FAILED" in failed.stderr and "previous calibration stays in use" in failed.stderr
+
+    dev.harness("calibration 500 0")
+    done = tofprox("factory-calibrate", "--port", str(dev.link), "--yes")
+    assert done.returncode == 0, done.stdout + done.stderr + dev.stderr_text()
+    assert "factory calibration done" in done.stdout
+    assert "sensor serial 12648430" in done.stdout  # 0x00C0FFEE, the emulated chip's

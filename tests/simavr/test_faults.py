@@ -62,8 +62,8 @@ def test_stuck_sensor_gives_error_and_recovers_without_reset(simavr, tmp_path):
     mark = len(dev.received)
     dev.harness("stuck 1")
     err = dev.wait_for(lambda m: name(m) == "Error", timeout_s=30, what="an ERROR for the stuck sensor")
-    assert err.code != ErrorCode.NONE
-    assert err.code.name.endswith("TIMEOUT") or "STUCK" in err.code.name, err
+    assert err.code == ErrorCode.SENSOR_NO_DATA, err
+    assert err.detail == 0x08, err  # the histogram interrupt bit it waited for
     dev.harness("stuck 0")
     assert_recovered_without_reset(dev, fed, hello, mark)
 

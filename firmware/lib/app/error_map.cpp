@@ -47,9 +47,7 @@ const Entry kTable[] ERROR_TABLE_ATTR = {
     {static_cast<uint8_t>(ErrorCode::CALIBRATION_FAILED), kCommandStatus},   // kCalibrationFailed
     {static_cast<uint8_t>(ErrorCode::MEASURE_NOT_ACCEPTED), kCommandStatus}, // kNotAccepted
     {static_cast<uint8_t>(ErrorCode::NOT_CONFIGURED), kNone},            // kWrongState
-    // No data interrupt: the spec has no dedicated code yet (requested); reported as the MEASURE
-    // command timing out, bit 16 set, low byte = the INT_STATUS bit waited for.
-    {static_cast<uint8_t>(ErrorCode::COMMAND_TIMEOUT), kIntMask},        // kInterruptTimeout
+    {static_cast<uint8_t>(ErrorCode::SENSOR_NO_DATA), kIntMask},         // kInterruptTimeout
     {static_cast<uint8_t>(ErrorCode::HISTOGRAM_SEQUENCE), kRidFlag},     // kPacketInvalid
     {static_cast<uint8_t>(ErrorCode::HISTOGRAM_SEQUENCE), kPacket},      // kPacketOrder
     {static_cast<uint8_t>(ErrorCode::RESULT_INVALID), kRidHigh},         // kResultInvalid
@@ -77,7 +75,7 @@ ErrorReport toErrorReport(Status status, const tmf8820::Diagnostics& d) {
     case kCmdAndStatus: detail = (static_cast<uint32_t>(d.command) << 8) | d.command_status; break;
     case kRid: detail = d.rid; break;
     case kShortRange: detail = (0x6Eu << 8) | d.command_status; break;
-    case kIntMask: detail = 0x10000u | d.int_mask; break;
+    case kIntMask: detail = d.int_mask; break;
     case kRidFlag: detail = 0x10000u | d.rid; break;
     case kPacket: detail = (static_cast<uint32_t>(d.expected_packet) << 8) | d.packet; break;
     case kRidHigh: detail = static_cast<uint32_t>(d.rid) << 16; break;

@@ -107,20 +107,65 @@ Status App::bootSensor(bool force_download, bool reload_calibration) {
   }
   if (s == Status::kOk) s = applyConfig();
   if (s == Status::kOk && (!warm || reload_calibration)) {
-    const uint8_t range = static_cast<uint8_t>(cfg_.range_mode);
-    uint8_t* cal = calibrationScratch();
-    if (loadStoredCalibration(storage_, serial_, cfg_.spad_map, range, cal)) {
-      s = drv_.loadCalibration(cal);
-    } else {
+    bool stored = false;
+    s = restoreCalibration(&stored);
+    if (s == Status::kOk && !stored) {
       sendLog(tofproto::LogLevel::WARNING,
               APP_TEXT("no stored calibration: running factory calibration once (needs no target within 40 cm)"));
-      s = drv_.factoryCalibrate(measureConfig(), cal);
-      if (s == Status::kOk) storeCalibration(storage_, serial_, cfg_.spad_map, range, cal);
-      if (s == Status::kOk) s = drv_.configure(measureConfig());  // back to the measure settings
+      s = calibrateAndStore();
     }
   }
   sensor_ready_ = s == Status::kOk;
   return s;
+}
+
+// Load the stored calibration for (serial, SPAD map, range) into the sensor, if there is one.
+Status App::restoreCalibration(bool* stored) {
+  uint8_t* cal = calibrationScratch();
+  *stored = loadStoredCalibration(storage_, serial_, cfg_.spad_map, static_cast<uint8_t>(cfg_.range_mode), cal);
+  return *stored ? drv_.loadCalibration(cal) : Status::kOk;
+}
+
+// Factory calibration (the driver applies the datasheet's settings), stored in EEPROM in place
+// of the previous record, then the measurement settings again.
+Status App::calibrateAndStore() {
+  uint8_t* cal = calibrationScratch();
+  Status s = drv_.factoryCalibrate(measureConfig(), cal);
+  if (s == Status::kOk) storeCalibration(storage_, serial_, cfg_.spad_map, static_cast<uint8_t>(cfg_.range_mode), cal);
+  if (s == Status::kOk) s = drv_.configure(measureConfig());
+  return s;
+}
+
+// FACTORY_CALIBRATE: stop, calibrate and store (the SPAD map is the configured one). Measuring
+// stays stopped. If the sensor rejects the calibration, the stored one is loaded again and the
+// measurement settings restored, so the sensor keeps a valid calibration and EEPROM is untouched.
+void App::factoryCalibrateCommand(uint8_t id, uint8_t seq) {
+  if (!sensor_ready_) {
+    sendNack(id, seq, ErrorCode::NOT_CONFIGURED, 0);
+    return;
+  }
+  measuring_ = false;
+  Status s = drv_.measuring() ? drv_.stop() : Status::kOk;
+  if (s == Status::kOk) s = calibrateAndStore();
+  if (s == Status::kOk) {
+    sendAck(id, seq);
+    return;
+  }
+  const ErrorReport report = toErrorReport(s, drv_.diagnostics());  // before the restore below
+  sendNack(id, seq, report.code, report.detail);
+  if (s == Status::kCalibrationFailed) {
+    bool stored = false;
+    Status after = restoreCalibration(&stored);
+    if (after == Status::kOk) after = drv_.configure(measureConfig());
+    if (after == Status::kOk) {
+      // The sensor answers and runs the previous calibration: report it, no recovery needed.
+      sendErrorReport(report);
+      ++counters_.sensor_errors;
+      return;
+    }
+    s = after;
+  }
+  fail(s);
 }
 
 Status App::applyConfig() {
@@ -250,6 +295,9 @@ void App::handleFrame() {
       sendAck(id, seq);
       return;
     }
+    case tofproto::kMsgFactoryCalibrate:
+      factoryCalibrateCommand(id, seq);
+      return;
     default:
       sendNack(id, seq, ErrorCode::BAD_COMMAND, id);
       return;

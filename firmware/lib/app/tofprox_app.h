@@ -37,6 +37,8 @@ namespace tofapp {
 constexpr uint16_t kPlaneBufferBytes = TOFPROX_PLANE_BUFFER_BYTES;
 constexpr uint32_t kRecoveryIntervalUs = 1000000;
 
+struct ErrorReport;  // error_map.h
+
 /// App counters not kept by the driver or the frame decoder.
 struct AppCounters {
   uint32_t frames_sent = 0;
@@ -72,6 +74,10 @@ class App {
   void sendAck(uint8_t id, uint8_t seq);
   void sendNack(uint8_t id, uint8_t seq, tofproto::ErrorCode code, uint32_t detail);
   void sendError(tmf8820::Status status);
+  void sendErrorReport(const ErrorReport& report);
+  void factoryCalibrateCommand(uint8_t id, uint8_t seq);
+  tmf8820::Status restoreCalibration(bool* stored);
+  tmf8820::Status calibrateAndStore();
   void sendLog(tofproto::LogLevel level, const char* text);
   tmf8820::Status bootSensor(bool force_download, bool reload_calibration = false);
   tmf8820::Status applyConfig();

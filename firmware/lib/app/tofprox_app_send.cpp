@@ -11,8 +11,9 @@ namespace tofapp {
 using tmf8820::Status;
 using tofproto::ErrorCode;
 
-void App::sendError(Status status) {
-  const ErrorReport r = toErrorReport(status, drv_.diagnostics());
+void App::sendError(Status status) { sendErrorReport(toErrorReport(status, drv_.diagnostics())); }
+
+void App::sendErrorReport(const ErrorReport& r) {
   tofproto::ErrorMsg m;
   m.code = r.code;
   m.sensor = 0;

@@ -227,14 +227,22 @@ Status Tmf8820::factoryCalibrate(const MeasureConfig& cfg, uint8_t cal_out[kCali
   Status s = configure(cal_cfg);
   if (s != Status::kOk) return s;
   s = appCommand(cmd::kFactoryCalibration, timeout::kCalibrationUs);
-  if (s == Status::kCommandError) return Status::kCalibrationFailed;
+  if (s == Status::kCommandError) return calibrationFailed();
   if (s != Status::kOk) return s;
   s = loadPage(cmd::kLoadFactoryCalib, page::kCidFactoryCalib);
   if (s != Status::kOk) return s;
   s = readRegs(reg::kWindowData, cal_out, kCalibrationBytes);
   if (s != Status::kOk) return s;
-  if (cal_out[0xB8] != 0) return Status::kCalibrationFailed;  // status during calibration
+  if (cal_out[0xB8] != 0) return calibrationFailed();  // status during calibration
   return Status::kOk;
+}
+
+// The detail of a failed calibration is CALIBRATION_STATUS (0x07), as the protocol spec says;
+// it replaces the last CMD_STAT in the diagnostics (kept if 0x07 cannot be read).
+Status Tmf8820::calibrationFailed() {
+  uint8_t cal_status = 0;
+  if (readReg(reg::kCalibrationStatus, cal_status) == Status::kOk) diag_.command_status = cal_status;
+  return Status::kCalibrationFailed;
 }
 
 Status Tmf8820::loadCalibration(const uint8_t cal[kCalibrationBytes]) {

@@ -137,7 +137,9 @@ class Tmf8820 {
   Status readConfig(MeasureConfig& cfg);
   /// Factory calibration (command 0x20, histogram dump off, `kilo_iterations` 4000 as DS says),
   /// then read the 188-byte result back with 0x19 into `cal_out`. Leaves the page with the
-  /// calibration settings: call configure() afterwards.
+  /// calibration settings: call configure() afterwards. kCalibrationFailed (the sensor refused
+  /// 0x20, or the status byte 0xB8 is non-zero) leaves CALIBRATION_STATUS (0x07) in
+  /// diagnostics().command_status.
   Status factoryCalibrate(const MeasureConfig& cfg, uint8_t cal_out[kCalibrationBytes]);
   /// Restore a stored calibration: 0x19, write 0x24..0xDF, 0x15.
   Status loadCalibration(const uint8_t cal[kCalibrationBytes]);
@@ -186,6 +188,7 @@ class Tmf8820 {
   Status appCommand(uint8_t cmd, uint32_t timeout_us, bool accepted_is_done = false,
                     uint8_t* final_status = nullptr);
   Status loadPage(uint8_t cmd, uint8_t cid);
+  Status calibrationFailed();
   Status waitInterrupt(uint8_t mask, uint32_t timeout_us, uint8_t& got);
   Status readPacket(uint8_t expected_packet, bool first);
   Status readResult(ResultSummary* result);

@@ -3,6 +3,7 @@
 #include <doctest/doctest.h>
 
 #include "app_rig.h"
+#include "persist.h"
 
 using tofproto::ErrorCode;
 
@@ -212,8 +213,8 @@ TEST_CASE("a stuck sensor gives an ERROR frame; recovery keeps trying until it a
   rig.app->poll();
   auto errors = only(rig.take(), tofproto::kMsgError);
   REQUIRE(errors.size() == 1);
-  CHECK(error(errors[0]).code == ErrorCode::COMMAND_TIMEOUT);
-  CHECK(error(errors[0]).detail == (0x10000u | 0x08u));
+  CHECK(error(errors[0]).code == ErrorCode::SENSOR_NO_DATA);
+  CHECK(error(errors[0]).detail == 0x08u);  // the histogram interrupt bit it waited for
   rig.emu.setStuck(false);
   rig.emu.powerOff();  // sensor gone for a while
   rig.app->poll();
@@ -326,4 +327,115 @@ TEST_CASE("CONFIGURE with another SPAD map re-calibrates for that map; STOP ends
   CHECK_FALSE(rig.emu.measuring());
   rig.app->poll();
   CHECK(only(rig.take(), tofproto::kMsgHistogram).empty());
+}
+
+namespace {
+constexpr uint16_t kStoredCal = tofapp::kCalRecordAddr + 10;  // payload after magic, serial, map, range
+uint32_t le32(const uint8_t* p) {
+  return static_cast<uint32_t>(p[0]) | (static_cast<uint32_t>(p[1]) << 8) | (static_cast<uint32_t>(p[2]) << 16) |
+         (static_cast<uint32_t>(p[3]) << 24);
+}
+}  // namespace
+
+TEST_CASE("FACTORY_CALIBRATE stops measuring, calibrates at 4000 k, replaces the stored calibration") {
+  AppRig rig;
+  rig.boot();
+  rig.take();
+  const std::vector<uint8_t> first(rig.storage.bytes.begin() + tofapp::kCalRecordAddr,
+                                   rig.storage.bytes.begin() + tofapp::kCalRecordAddr + tofapp::kCalRecordBytes);
+  CHECK(le32(&rig.storage.bytes[kStoredCal + 0x3C]) == 1000u + 1u);  // first-boot calibration, map 1
+  tofproto::ConfigureMsg m = tofproto::makeConfigure();
+  m.kilo_iterations = 500;
+  rig.configure(m);
+  rig.start(0);
+  rig.app->poll();
+  REQUIRE(only(rig.take(), tofproto::kMsgHistogram).size() == 1);
+  REQUIRE(rig.emu.measuring());
+
+  rig.emu.setCalibrationScene(500, 0);  // the user's clean scene differs from the first boot's
+  rig.simple(tofproto::kMsgFactoryCalibrate);
+  auto msgs = rig.take();
+  auto acks = only(msgs, tofproto::kMsgAck);
+  REQUIRE(acks.size() == 1);
+  CHECK(acks[0].payload[0] == tofproto::kMsgFactoryCalibrate);
+  CHECK(only(msgs, tofproto::kMsgError).empty());
+  CHECK(rig.emu.calibrationsRun() == 2);
+  CHECK_FALSE(rig.emu.measuring());
+  CHECK_FALSE(rig.app->measuring());
+  // calibrated with the datasheet's settings, then back to the host's
+  const uint8_t* cal = rig.emu.calibration();
+  CHECK((cal[0x06] | (cal[0x07] << 8)) == 4000);
+  CHECK(rig.emu.kiloIterations() == 500);
+  CHECK(rig.emu.histDump() == 1);
+  CHECK(rig.emu.spadMapId() == 1);
+  // stored: the new record replaces the first-boot one
+  CHECK(le32(&rig.storage.bytes[kStoredCal + 0x3C]) == 1000u + 1u + 500u);
+  CHECK(std::memcmp(&rig.storage.bytes[kStoredCal], cal, tmf8820::kCalibrationBytes) == 0);
+  CHECK(std::vector<uint8_t>(rig.storage.bytes.begin() + tofapp::kCalRecordAddr,
+                             rig.storage.bytes.begin() + tofapp::kCalRecordAddr + tofapp::kCalRecordBytes) != first);
+  rig.app->poll();
+  CHECK(only(rig.take(), tofproto::kMsgHistogram).empty());  // stays stopped until START
+
+  // after a power cycle the firmware restores the new calibration (no re-run)
+  rig.emu.setCalibrationScene(0, 0);
+  rig.emu.powerOff();
+  rig.emu.powerOn();
+  rig.boot();
+  CHECK(only(rig.take(), tofproto::kMsgLog).empty());
+  CHECK(rig.emu.calibrationsRun() == 2);
+  CHECK(le32(rig.emu.calibration() + 0x3C) == 1000u + 1u + 500u);
+}
+
+TEST_CASE("FACTORY_CALIBRATE that the sensor fails: NACK and ERROR CALIBRATION_FAILED, old calibration kept") {
+  AppRig rig;
+  rig.boot();
+  rig.take();
+  const std::vector<uint8_t> stored = rig.storage.bytes;
+  rig.emu.setCalibrationScene(500, 0x05);  // e.g. a target within 40 cm
+  rig.simple(tofproto::kMsgFactoryCalibrate);
+  auto msgs = rig.take();
+  auto nacks = only(msgs, tofproto::kMsgNack);
+  REQUIRE(nacks.size() == 1);
+  CHECK(nack(nacks[0]).command_id == tofproto::kMsgFactoryCalibrate);
+  CHECK(nack(nacks[0]).reason == ErrorCode::CALIBRATION_FAILED);
+  CHECK(nack(nacks[0]).detail == 0x05u);  // CALIBRATION_STATUS
+  auto errors = only(msgs, tofproto::kMsgError);
+  REQUIRE(errors.size() == 1);
+  CHECK(error(errors[0]).code == ErrorCode::CALIBRATION_FAILED);
+  CHECK(only(msgs, tofproto::kMsgAck).empty());
+  CHECK(rig.storage.bytes == stored);                          // EEPROM untouched
+  CHECK(le32(rig.emu.calibration() + 0x3C) == 1000u + 1u);     // the stored one is in use again
+  CHECK(rig.emu.calibration()[0xB8] == 0);
+  CHECK(rig.emu.histDump() == 1);
+  CHECK(rig.app->sensorReady());
+  rig.start(1);
+  rig.app->poll();
+  CHECK(only(rig.take(), tofproto::kMsgHistogram).size() == 1);
+}
+
+TEST_CASE("FACTORY_CALIBRATE without a working sensor is refused; an I2C failure during it recovers") {
+  AppRig rig;
+  rig.emu.powerOff();
+  rig.boot();
+  rig.take();
+  rig.simple(tofproto::kMsgFactoryCalibrate);
+  auto n = only(rig.take(), tofproto::kMsgNack);
+  REQUIRE(n.size() == 1);
+  CHECK(nack(n[0]).reason == ErrorCode::NOT_CONFIGURED);
+  rig.emu.powerOn();
+  rig.clock.advanceUs(tofapp::kRecoveryIntervalUs);
+  rig.app->poll();
+  REQUIRE(rig.app->sensorReady());
+  rig.take();
+  rig.emu.nackNext(1, 2);
+  rig.simple(tofproto::kMsgFactoryCalibrate);
+  auto msgs = rig.take();
+  n = only(msgs, tofproto::kMsgNack);
+  REQUIRE(n.size() == 1);
+  CHECK(nack(n[0]).reason == ErrorCode::I2C_NACK);
+  CHECK(only(msgs, tofproto::kMsgError).size() == 1);
+  CHECK_FALSE(rig.app->sensorReady());
+  rig.clock.advanceUs(tofapp::kRecoveryIntervalUs);
+  rig.app->poll();
+  CHECK(rig.app->sensorReady());
 }
