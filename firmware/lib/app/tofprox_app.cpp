@@ -137,8 +137,8 @@ Status App::calibrateAndStore() {
 }
 
 // FACTORY_CALIBRATE: stop, calibrate and store (the SPAD map is the configured one). Measuring
-// stays stopped. If the sensor rejects the calibration, the stored one is loaded again and the
-// measurement settings restored, so the sensor keeps a valid calibration and EEPROM is untouched.
+// stays stopped. If the sensor rejects the calibration, EEPROM is untouched, the stored one (if
+// any) is loaded again and the measurement settings are restored.
 void App::factoryCalibrateCommand(uint8_t id, uint8_t seq) {
   if (!sensor_ready_) {
     sendNack(id, seq, ErrorCode::NOT_CONFIGURED, 0);
