@@ -27,7 +27,7 @@ from tofprox.sim.parts import WORLD, Part
 from tofprox.sim.pulse import FINE
 from tofprox.sim.renderer import Radiometry, RaySet, cast_transients
 from tofprox.sim.world import SimWorld
-from tofprox.sim.zones import DETECTION_ZONE, MAP1_ZONES, ZoneSpec, zone_rays
+from tofprox.sim.zones import DETECTION_ZONE, MAP1_ZONES, ZONE_BLUR_DEG, ZoneSpec, zone_rays
 
 __all__ = ["DETECTION_CHANNEL", "EXTRA_DETECTION_CHANNEL", "N_CHANNELS", "zone_layout", "SimScene"]
 
@@ -98,6 +98,10 @@ class SimScene:
         lower zones into the narrow detection zone.
     leak_n_side:
         Rays per map-1 zone (squared) for the leak term.
+    zone_blur_deg:
+        Standard deviation of the zones' Gaussian angular blur (soft zone edges, the receiver
+        lens's point-spread function), degrees [G]; 0 = hard-edged rectangles. See
+        :data:`tofprox.sim.zones.ZONE_BLUR_DEG`.
     cache_size:
         Transients kept (per pose, channel set and object set).
     """
@@ -105,7 +109,8 @@ class SimScene:
     def __init__(self, world: SimWorld, zones="paper", n_side: int = 32, ray_seed: int = 0,
                  radiometry: Radiometry = Radiometry(), electronics: ElectronicsParams = ElectronicsParams(),
                  chunk: int = 64, cache_size: int = 6000, nlos_gain: float = 0.5,
-                 leak: float = 0.0098, leak_n_side: int = 8) -> None:
+                 leak: float = 0.0098, leak_n_side: int = 8,
+                 zone_blur_deg: float = ZONE_BLUR_DEG) -> None:
         self.world = world
         self.zones = zone_layout(zones) if isinstance(zones, str) else dict(zones)
         self.n_side = int(n_side)
@@ -116,6 +121,7 @@ class SimScene:
         self.nlos_gain = float(nlos_gain)
         self.leak = float(leak)
         self.leak_n_side = int(leak_n_side)
+        self.zone_blur_deg = float(zone_blur_deg)
         if self.leak < 0:
             raise ValueError(f"leak must be ≥ 0, got {leak}")
         self._rays: dict[int, tuple[np.ndarray, np.ndarray]] = {}
@@ -132,7 +138,7 @@ class SimScene:
             # Seeded by the zone's geometry, so a zone gets the same rays on any channel.
             rng = np.random.default_rng([self.ray_seed] + [int(round((v + 4.0) * 1e6))
                                                           for v in (z.cx, z.cy, z.width, z.height)])
-            self._rays[channel] = zone_rays(self.zones[channel], self.n_side, rng)
+            self._rays[channel] = zone_rays(self.zones[channel], self.n_side, rng, self.zone_blur_deg)
         return self._rays[channel]
 
     def _uses_leak(self, channels: Sequence[int]) -> bool:
@@ -155,7 +161,8 @@ class SimScene:
         n_slots = len(channels)
         if self._uses_leak(channels):
             for z, zone in enumerate(MAP1_ZONES):
-                d, w = zone_rays(zone, self.leak_n_side, np.random.default_rng([self.ray_seed, 100 + z]))
+                d, w = zone_rays(zone, self.leak_n_side, np.random.default_rng([self.ray_seed, 100 + z]),
+                                 self.zone_blur_deg)
                 dirs.append(d)
                 dom.append(w)
                 slot.append(np.full(len(w), n_slots))
@@ -217,7 +224,8 @@ class SimScene:
         objs = self.world.objects if objects is None else tuple(objects)
         base_key = (channels, _objects_key(objs), self.world.version if objects is None else -1,
                     repr(self.world.mount), self.world.finish, len(self.world.robot_parts),
-                    self.n_side, self.ray_seed, bool(three_bounce), self.leak, self.leak_n_side)
+                    self.n_side, self.ray_seed, bool(three_bounce), self.leak, self.leak_n_side,
+                    self.zone_blur_deg)
         n = len(q_batch)
         out = np.zeros((n, len(channels), N_BINS * FINE), dtype=np.float64)
         amb = np.zeros((n, len(channels)))

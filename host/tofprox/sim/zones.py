@@ -13,7 +13,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ZoneSpec", "MAP1_ZONES", "DETECTION_ZONE", "zone_rays", "solid_angle"]
+__all__ = ["ZoneSpec", "MAP1_ZONES", "DETECTION_ZONE", "ZONE_BLUR_DEG", "zone_rays", "solid_angle"]
+
+#: Standard deviation (degrees) of the zones' angular blur (receiver point-spread function) [G].
+#: A real SPAD zone has no hard edge: the sub-millimetre moulded receiver lens (f ≈ 400 µm)
+#: spreads a point of the scene over a spot comparable to a SPAD pixel (16.8 µm ≈ 2.4°), so
+#: the zone's sensitivity rolls off over roughly one pixel at its border. σ = 1.5° (≈ 0.6 pixel)
+#: is a guess within the 1–2° this argument allows; no source measures the TMF8820's PSF.
+ZONE_BLUR_DEG = 1.5
 
 
 @dataclass(frozen=True)
@@ -54,12 +61,18 @@ MAP1_ZONES: tuple[ZoneSpec, ...] = (
 DETECTION_ZONE = ZoneSpec(0.0, 0.0, np.deg2rad(10 / np.sqrt(2)), np.deg2rad(10 / np.sqrt(2)))
 
 
-def zone_rays(zone: ZoneSpec, n_side: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+def zone_rays(zone: ZoneSpec, n_side: int, rng: np.random.Generator,
+              blur_deg: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Stratified, jittered rays over a zone, each weighted by its stratum's solid angle.
 
     The strata are an ``n_side × n_side`` grid on the tangent plane; each carries its exact
     solid angle, so the weights sum to :func:`solid_angle` and the estimate is uniform
     in solid angle (strata differ in Ω by < 1 % over a 12° zone).
+
+    With ``blur_deg`` > 0 every ray is displaced by an isotropic Gaussian offset of that
+    standard deviation (tangent plane, ≈ radians near the boresight), keeping its weight:
+    the rays then sample the zone rectangle convolved with the Gaussian point-spread
+    function (a soft zone edge; total sensitivity unchanged), at no extra ray cost.
 
     Returns
     -------
@@ -70,6 +83,8 @@ def zone_rays(zone: ZoneSpec, n_side: int, rng: np.random.Generator) -> tuple[np
     """
     if n_side < 1:
         raise ValueError(f"n_side must be ≥ 1, got {n_side}")
+    if not 0 <= blur_deg <= 5:
+        raise ValueError(f"blur_deg must be in [0, 5] degrees, got {blur_deg}")
     u0, u1, v0, v1 = zone.bounds_tan()
     ue = np.linspace(u0, u1, n_side + 1)
     ve = np.linspace(v0, v1, n_side + 1)
@@ -80,6 +95,9 @@ def zone_rays(zone: ZoneSpec, n_side: int, rng: np.random.Generator) -> tuple[np
     ju, jv = rng.random((2, n_side * n_side))
     u = U0.ravel() + ju * (U1 - U0).ravel()
     v = V0.ravel() + jv * (V1 - V0).ravel()
+    if blur_deg > 0:
+        # Drawn after the jitter, so blur_deg = 0 reproduces the unblurred rays exactly.
+        u, v = (u, v) + rng.normal(0.0, np.deg2rad(blur_deg), (2, u.size))
     dirs = np.stack([u, v, np.ones_like(u)], axis=-1)
     dirs /= np.linalg.norm(dirs, axis=-1, keepdims=True)
     return dirs, domega
