@@ -32,7 +32,9 @@ __all__ = ["kde_density", "kde_mode", "remove_ambient"]
 
 _GRID_STEP_SIGMAS = 0.25
 _N_REFINE = 3              # coarse local maxima refined per histogram
-_NEWTON_ITERS = 3
+_NEWTON_ITERS = 2
+_GOLDEN_ITERS = 9
+_GOLDEN = (5 ** 0.5 - 1) / 2
 _CHUNK = 4096              # rows per block (bounds the (rows, grid, bins) temporaries)
 
 
@@ -171,66 +173,74 @@ def _grid_refine(v: np.ndarray, lo: np.ndarray, hi: np.ndarray, size: int, step:
     x_rel = np.minimum(np.arange(size, dtype=np.float32)[None, :] * np.float32(step), span[:, None])
     f = _density32(x_rel, v_rel, inv2s2)
 
-    x0, f_x0 = _best_peaks(x_rel, f, np.float32(step), _N_REFINE, span)
+    # The best few sampled local maxima, ranked by their parabola-interpolated height; each
+    # brackets a local maximum of f within +-1 grid step: f(g) >= f(g - step), f(g + step).
+    g = _best_peaks(x_rel, f, _N_REFINE)
 
-    # A finer grid (step/4) across +-1 coarse step around each candidate (each holds a local
-    # maximum of f: the candidate is at least as high as its coarse neighbours).
-    fine = np.float32(step / 4) * np.arange(-4, 5, dtype=np.float32)
-    xf = np.clip(x0[:, :, None] + fine, np.float32(0.0), span[:, None, None]).reshape(rows, -1)
-    ff = _density32(xf, v_rel, inv2s2)
-    x, f_x0 = _best_peaks(xf, ff, np.float32(step / 4), 1, span, segment=fine.size)
+    # Golden-section search in each bracket (keeps a point higher than both ends, so it
+    # converges to a local maximum even where f is flat or convex), then two Newton steps.
+    a = np.maximum(g - np.float32(step), np.float32(0.0))
+    b = np.minimum(g + np.float32(step), span[:, None])
+    phi = np.float32(_GOLDEN)
+    c = b - phi * (b - a)
+    d = a + phi * (b - a)
+    fc = _density32(c, v_rel, inv2s2)
+    fd = _density32(d, v_rel, inv2s2)
+    for _ in range(_GOLDEN_ITERS):
+        left = fc >= fd                       # a maximum lies in [a, d]: drop (d, b]
+        b = np.where(left, d, b)
+        a = np.where(left, a, c)
+        keep_x = np.where(left, c, d)
+        keep_f = np.where(left, fc, fd)
+        new_x = np.where(left, b - phi * (b - a), a + phi * (b - a))
+        new_f = _density32(new_x, v_rel, inv2s2)
+        c = np.where(left, new_x, keep_x)
+        fc = np.where(left, new_f, keep_f)
+        d = np.where(left, keep_x, new_x)
+        fd = np.where(left, keep_f, new_f)
+    x = np.where(fc >= fd, c, d)
 
-    # Polish with safeguarded Newton steps on f' (at most a quarter coarse step per iteration).
     inv_s2 = np.float32(1.0 / (sigma * sigma))
-    max_step = np.float32(step / 4)
-    x0 = x
     for _ in range(_NEWTON_ITERS):
-        d = v_rel[:, None, :] - x[:, :, None]
-        w = np.exp(-(d * d) * inv2s2)
+        dv = v_rel[:, None, :] - x[:, :, None]
+        w = dv * dv
+        w *= -inv2s2
+        np.exp(w, out=w)
         s0 = w.sum(axis=2)
-        wd = w * d
-        s1 = wd.sum(axis=2)
-        s2 = (wd * d).sum(axis=2)
+        w *= dv
+        s1 = w.sum(axis=2)
+        w *= dv
+        s2 = w.sum(axis=2)
         curv = s0 - s2 * inv_s2                      # -f''·σ² (> 0 where f is concave)
-        delta = np.where(curv > 0, s1 / np.where(curv > 0, curv, np.float32(1.0)),
-                         s1 / np.maximum(s0, np.float32(1e-30)))
-        x = np.clip(x + np.clip(delta, -max_step, max_step), np.float32(0.0), span[:, None])
-    f_x = _density32(np.concatenate([x, x0], axis=1), v_rel, inv2s2)
-    best = np.where(f_x[:, :1] >= f_x[:, 1:], x, x0)[:, 0]
+        step_n = np.where(curv > 0, s1 / np.where(curv > 0, curv, np.float32(1.0)), np.float32(0.0))
+        x = np.minimum(np.maximum(x + step_n, a), b)
+    x0 = g
+    cands = np.concatenate([x, x0], axis=1)
+    f_c = _density32(cands, v_rel, inv2s2)
+    best = cands[np.arange(rows), np.argmax(f_c, axis=1)]
     return lo + best.astype(np.float64)
 
 
-def _best_peaks(x: np.ndarray, f: np.ndarray, step: np.float32, k: int, span: np.ndarray,
-                segment: int | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """The k sampled local maxima of f with the highest parabola-interpolated peak value.
+def _best_peaks(x: np.ndarray, f: np.ndarray, k: int) -> np.ndarray:
+    """The k sampled local maxima of f (N, G) with the highest parabola-interpolated peak value.
 
-    Samples are equally spaced by ``step`` within runs of ``segment`` samples (None = one run).
-    Returns the parabola vertices (clipped to their +-step bracket and to [0, span]) and values.
+    Edges count as local maxima when they are at least as high as their one neighbour. Rows with
+    fewer than k local maxima repeat their best sample.
     """
     rows, size = f.shape
-    seg = size if segment is None else segment
-    pos = np.arange(size) % seg
     ninf = np.float32(-np.inf)
-    left = np.concatenate([np.full((rows, 1), ninf), f[:, :-1]], axis=1)
-    right = np.concatenate([f[:, 1:], np.full((rows, 1), ninf)], axis=1)
-    left[:, pos == 0] = ninf
-    right[:, pos == seg - 1] = ninf
+    pad = np.full((rows, 1), ninf, dtype=np.float32)
+    left = np.concatenate([pad, f[:, :-1]], axis=1)
+    right = np.concatenate([f[:, 1:], pad], axis=1)
     is_peak = (f >= left) & (f >= right)
-    # Parabola through (left, f, right); at a run edge keep the sample itself.
-    both = np.isfinite(left) & np.isfinite(right)
-    lv = np.where(both, left, f)
-    rv = np.where(both, right, f)
+    lv = np.where(np.isfinite(left), left, f)
+    rv = np.where(np.isfinite(right), right, f)
     denom = 2.0 * f - lv - rv
     safe = denom > 0
-    dn = np.where(safe, denom, np.float32(1.0))
-    offset = np.where(safe, 0.5 * (rv - lv) / dn, np.float32(0.0))
-    offset = np.clip(offset, -1.0, 1.0)
-    peak_val = np.where(safe, f + (rv - lv) ** 2 / (8.0 * dn), f)
+    peak_val = np.where(safe, f + (rv - lv) ** 2 / (8.0 * np.where(safe, denom, np.float32(1.0))), f)
     score = np.where(is_peak, peak_val, ninf)
     k = min(k, size)
     cand = np.argpartition(-score, k - 1, axis=1)[:, :k]
-    ok = np.isfinite(np.take_along_axis(score, cand, axis=1))
-    cand = np.where(ok, cand, np.argmax(f, axis=1)[:, None])
-    xv = np.take_along_axis(x + offset * step, cand, axis=1)
-    xv = np.clip(xv, np.float32(0.0), span[:, None])
-    return xv.astype(np.float32), np.take_along_axis(score, cand, axis=1)
+    r = np.arange(rows)[:, None]
+    cand = np.where(np.isfinite(score[r, cand]), cand, np.argmax(f, axis=1)[:, None])
+    return x[r, cand]
