@@ -15,7 +15,8 @@ import numpy as np
 from tofprox.interfaces import N_BINS
 from tofprox.sim.pulse import REFERENCE_IRF, ZERO_BIN, ZONE_IRF, IrfShape, kernel_matrix
 
-__all__ = ["COUNT_CAP", "REFERENCE_PULSES", "AMBIENT_PRESETS", "ElectronicsParams", "PowerState",
+__all__ = ["COUNT_CAP", "REFERENCE_PULSES", "FRAME_GAIN_CV", "FRAME_SHIFT_SD",
+           "POWER_BIAS_RMS", "POWER_BIAS_CORR_BINS", "bias_pattern", "AMBIENT_PRESETS", "ElectronicsParams", "PowerState",
            "ambient_level", "irf_bins", "zone_counts", "reference_counts", "pile_up", "sample_counts"]
 
 #: Largest count a bin can hold (24 bits).
@@ -74,6 +75,33 @@ class ElectronicsParams:
     reference_irf: IrfShape = REFERENCE_IRF
 
 
+#: RMS (counts per bin at 4·10⁶ pulses) of the per-power-up additive bias [F to the paper's
+#: ablation, see :class:`PowerState`].
+POWER_BIAS_RMS = 30.0
+#: Correlation length (bins, Gaussian kernel SD) of the per-power-up bias pattern [G].
+POWER_BIAS_CORR_BINS = 6.0
+
+
+def bias_pattern(seed: int, rms: float, corr_bins: float, n_bins: int = N_BINS) -> np.ndarray:
+    """A smooth non-negative random pattern over bins, ``(n_bins,)`` counts.
+
+    White Gaussian noise (from ``seed``) smoothed by a Gaussian kernel of SD ``corr_bins``
+    bins, rescaled to a standard deviation of ``rms`` over the bins and lifted so that its
+    minimum is 0 (a pedestal: expected counts cannot go negative, even in the dark).
+    Deterministic given its arguments.
+    """
+    if rms == 0:
+        return np.zeros(n_bins)
+    if not (rms > 0 and corr_bins > 0):
+        raise ValueError(f"bias rms must be ≥ 0 and corr_bins > 0, got {rms}, {corr_bins}")
+    from scipy.ndimage import gaussian_filter1d
+
+    noise = np.random.default_rng(seed).standard_normal(n_bins)
+    smooth = gaussian_filter1d(noise, corr_bins, mode="reflect")
+    smooth = rms * (smooth - smooth.mean()) / smooth.std()
+    return smooth - smooth.min()
+
+
 @dataclass(frozen=True)
 class PowerState:
     """State drawn once per simulated power-up (sensor-model.md §6.4).
@@ -86,17 +114,42 @@ class PowerState:
         Time shift of every return, bins, ~N(0, 0.05).
     crosstalk_scale:
         Multiplies the crosstalk peak, ~U(0.8, 1.2).
+    bias_seed, bias_rms, bias_corr_bins:
+        Additive per-bin bias of the zone channels on this power-up: :func:`bias_pattern`
+        (``bias_seed``, ``bias_rms`` counts at 4·10⁶ pulses, scaled with the pulse count,
+        correlation ``bias_corr_bins``); ``bias_rms = 0`` (the default) = none.
+
+    Notes
+    -----
+    The bias is the paper's power-cycle effect (§IV-D: "a varying bias is applied to TMF8820
+    histogram measurements between sensor power cycles", removed by adding
+    h_calib = M_1 − h_ref). Physically [G]: the baseline / DC shape of the TDC histogram and the
+    internal optical crosstalk tail are re-established at each power-up (the on-chip
+    calibration / offset correction runs at start-up), so every bin gets a smooth offset that
+    is the same at every robot pose. It is added after pile-up, so it is exactly additive and
+    pose independent and the paper's additive calibration removes it at any pose. Its
+    magnitude (:data:`POWER_BIAS_RMS`, 30 counts RMS over the bins) is
+    **fitted to the paper's ablation** (no calibration FPR 0.917): no other source quantifies
+    it, and the LCSPCData runs (sensor-model.md §6.4) are too few to measure it.
     """
 
     gain: float = 1.0
     shift: float = 0.0
     crosstalk_scale: float = 1.0
+    bias_seed: int = 0
+    bias_rms: float = 0.0
+    bias_corr_bins: float = POWER_BIAS_CORR_BINS
 
     @classmethod
-    def draw(cls, rng: np.random.Generator) -> "PowerState":
-        """A random power-up state."""
-        return cls(float(rng.normal(1.0, 0.03)), float(rng.normal(0.0, 0.05)),
-                   float(rng.uniform(0.8, 1.2)))
+    def draw(cls, rng: np.random.Generator, bias_rms: float = POWER_BIAS_RMS,
+             bias_corr_bins: float = POWER_BIAS_CORR_BINS) -> "PowerState":
+        """A random power-up state (gain, shift, crosstalk scale, then the bias seed)."""
+        gain, shift, xt = float(rng.normal(1.0, 0.03)), float(rng.normal(0.0, 0.05)), float(rng.uniform(0.8, 1.2))
+        return cls(gain, shift, xt, int(rng.integers(2 ** 62)), float(bias_rms), float(bias_corr_bins))
+
+    def bias(self, n_bins: int = N_BINS) -> np.ndarray:
+        """This power-up's additive bias per bin, counts at 4·10⁶ pulses, ``(n_bins,)``."""
+        return bias_pattern(self.bias_seed, self.bias_rms, self.bias_corr_bins, n_bins)
 
 
 def irf_bins(shape: IrfShape, mode_bin: float, n_bins: int = N_BINS) -> np.ndarray:
@@ -143,7 +196,10 @@ def zone_counts(transient: np.ndarray, ambient_weight: np.ndarray, *, power: Pow
     xt = params.crosstalk_counts * power.crosstalk_scale / REFERENCE_PULSES
     rate = rate + xt * irf_bins(params.zone_irf, ZERO_BIN + power.shift, n_bins)
     rate = rate + (ambient * params.ambient_per_sr / REFERENCE_PULSES) * np.asarray(ambient_weight)[..., None]
-    return power.gain * n_pulses * pile_up(rate, params.pileup_channels)
+    counts = power.gain * n_pulses * pile_up(rate, params.pileup_channels)
+    if power.bias_rms > 0:
+        counts = counts + power.bias(n_bins) * (n_pulses / REFERENCE_PULSES)
+    return counts
 
 
 def reference_counts(*, power: PowerState = PowerState(), n_pulses: int = REFERENCE_PULSES,
@@ -157,14 +213,38 @@ def reference_counts(*, power: PowerState = PowerState(), n_pulses: int = REFERE
     return power.gain * n_pulses * pile_up(rate, params.pileup_channels)
 
 
-def sample_counts(mean: np.ndarray, rng: np.random.Generator, n_frames: int | None = None) -> np.ndarray:
-    """Poisson counts of expected counts ``mean``, capped at 2²⁴ − 1, as uint32.
+#: Frame-to-frame gain jitter (coefficient of variation) [M]: the reference channel's
+#: amplitude varies by 0.6 % within a run (sensor-model.md §6.4) while Poisson noise of its
+#: ≈5.6·10⁴-count peak bin explains 0.42 %; the remaining √(0.6² − 0.42²) ≈ 0.4 % is
+#: laser-power / SPAD-efficiency jitter common to all bins of a frame.
+FRAME_GAIN_CV = 0.004
+#: Frame-to-frame time jitter (SD, bins) of every return [M]: the reference centroid moves by
+#: 0.01–0.025 bin within a run (sensor-model.md §6.4), far above the ≈0.002 bin its Poisson
+#: noise explains (laser-driver / TDC timing jitter); 0.015 bin is the middle of that range.
+FRAME_SHIFT_SD = 0.015
+
+
+def sample_counts(mean: np.ndarray, rng: np.random.Generator, n_frames: int | None = None, *,
+                  gain_cv: float = FRAME_GAIN_CV, shift_sd: float = FRAME_SHIFT_SD) -> np.ndarray:
+    """Noisy counts of expected counts ``mean`` (last axis = bins), capped at 2²⁴ − 1, as uint32.
+
+    Each histogram first gets its own gain ~N(1, ``gain_cv``) and time shift ~N(0, ``shift_sd``)
+    bins (the measured non-Poisson frame-to-frame jitter; a sub-bin shift δ is applied to first
+    order, h(b − δ) ≈ h − δ·∂h/∂b), then Poisson noise. ``gain_cv = shift_sd = 0`` gives pure
+    Poisson counts.
 
     With ``n_frames`` the result has a new axis 1 of that length: ``(N, n_frames, ...)``
     for ``mean`` of shape ``(N, ...)``.
     """
     mean = np.asarray(mean, dtype=float)
+    if not (gain_cv >= 0 and shift_sd >= 0):
+        raise ValueError(f"gain_cv and shift_sd must be ≥ 0, got {gain_cv}, {shift_sd}")
     if n_frames is not None:
         mean = np.broadcast_to(mean[:, None], (mean.shape[0], n_frames) + mean.shape[1:])
+    if (gain_cv > 0 or shift_sd > 0) and mean.shape[-1] > 2:
+        lead = mean.shape[:-1]
+        slope = np.gradient(mean, axis=-1)
+        mean = (mean - rng.normal(0.0, shift_sd, lead)[..., None] * slope) \
+            * rng.normal(1.0, gain_cv, lead)[..., None]
     counts = rng.poisson(np.maximum(mean, 0.0))
     return np.minimum(counts, COUNT_CAP).astype(np.uint32)
