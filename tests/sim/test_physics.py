@@ -40,12 +40,14 @@ def test_reference_channel_peak_and_dc():
 
 def test_indoor_ambient_is_about_60_counts_on_the_detection_zone():
     scene = SimScene(SimWorld(robot=False), n_side=16)
-    mean = scene.render_mean(HOME_Q, ambient="dim_led")[0, 0]
+    mean = scene.render_mean(HOME_Q, ambient=1.0)[0, 0]
     assert 50 < mean[:10].mean() < 70
     assert np.allclose(mean[40:], mean[40:].mean(), rtol=0.02)  # nothing in range: flat
-    dark = scene.render_mean(HOME_Q, ambient="dark")[0, 0]
-    halogen = scene.render_mean(HOME_Q, ambient="halogen")[0, 0]
-    assert dark[:10].mean() < 5 < 500 < halogen[:10].mean()
+    dc = {name: scene.render_mean(HOME_Q, ambient=name)[0, 0][:10].mean()
+          for name in ("dark", "dim_led", "fluorescent", "halogen")}
+    # 940 nm content: LEDs ≈ nothing (dim LED ≈ dark), fluorescent a little, halogen a lot.
+    assert dc["dark"] < 5 and dc["dim_led"] < 1.5 * dc["dark"]
+    assert dc["dim_led"] < dc["fluorescent"] < 30 < 500 < dc["halogen"]
 
 
 def test_readings_do_not_depend_on_q1_to_q3_with_the_forearm_mount():
@@ -146,7 +148,7 @@ def test_kde_ambient_estimate_tracks_the_post_peak_dc():
     q = np.tile(HOME_Q, (30, 1))
     q[:, 3:] += np.random.default_rng(1).uniform(-0.8, 0.8, (30, 3))
     obj, _ = place_on_link(foam_strip(0.04), 0.09, 0.0)  # a strong return: s ≈ 0.3 per pulse
-    mean = scene.render_mean(q, objects=[obj])[:, 0]
+    mean = scene.render_mean(q, objects=[obj], ambient=1.0)[:, 0]  # the measured indoor DC level
     frames = scene.sample(mean, 4, np.random.default_rng(2)).reshape(-1, 128).astype(float)
     sigma = 5.0
     modes = []

@@ -113,7 +113,7 @@ def test_environment_plane_beyond_range_lands_after_bin_80():
     sensor = probe.sensor_poses(HOME_Q)[0]
     floor = floor_plane(z=0.0)
     wall = floor.moved(sensor @ translate(0, 0, 1.22))  # slab face 1.2 m in front of the sensor
-    mean = SimScene(SimWorld(robot=False, environment=[wall]), n_side=8).render_mean(HOME_Q)[0, 0]
+    mean = SimScene(SimWorld(robot=False, environment=[wall]), n_side=8).render_mean(HOME_Q, ambient=1.0)[0, 0]
     dc = mean[:10].mean()
     assert np.argmax(mean) == pytest.approx(range_to_bin(1.2), abs=1.5)
     assert mean[81:].max() > 5 * dc and mean[16:81].max() < 1.5 * dc

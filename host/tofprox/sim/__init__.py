@@ -28,13 +28,14 @@ Batch API for sweeps and evaluation::
                                  three_bounce=False)       # counts, mean, onchip_mm, onchip_confidence
     dist_mm, conf = onchip_distances(counts)               # (..., 2) on-chip style results
     mean = scene.render_posed(world_parts, sensor_poses)   # explicit sensor poses, no robot
-    power = PowerState.draw(rng)                           # a power-up (gain, shift, crosstalk)
+    power = PowerState.draw(rng)                           # a power-up (gain, shift, crosstalk, bias)
 
 Channels: 0 = reference, 1..9 = zones of the 3x3 map (zone index i ↔ channel i + 1).
 Custom SPAD map: channel 5 is the 10°-diagonal detection zone (``zones="paper"``);
 ``zones="map1"`` gives SPAD map 1's 0.032 sr centre zone there (the real data sets).
-Ambient presets (level A): dark 0.05, dim_led 1 (the paper's reference lighting, ≈60
-counts/bin on the detection zone), fluorescent 2, halogen 15 [G].
+Ambient presets (level A; A = 1 ≈ 60 counts/bin on the detection zone, the LCSPCData lab):
+dark 0.05, dim_led 0.06 (the paper's reference lighting: white LEDs emit ~nothing at 940 nm),
+fluorescent 0.25 (weak near-IR lines), halogen 15 (IR-heavy tungsten) [G, electronics.py].
 """
 
 from tofprox.sim.clock import SimClock

@@ -25,11 +25,24 @@ COUNT_CAP = 2 ** 24 - 1
 REFERENCE_PULSES = 4_000_000
 
 #: Ambient level A per lighting preset [G]. A = 1 gives ≈60 counts/bin on the 10° zone
-#: (the indoor level measured in LCSPCData). The paper's reference lighting is dim LED.
+#: (the indoor level measured in LCSPCData). What counts is each source's spectral power in the
+#: sensor's narrow 940 nm filter band, not its lux:
+#:
+#: * dark (< 0.1 lux): 0.05 — SPAD dark counts and stray light (≈3 counts/bin).
+#: * dim_led (100 lux, the paper's reference lighting): 0.06 — white LEDs (blue die +
+#:   phosphor) emit essentially nothing beyond ≈780 nm, so dim LED light adds almost nothing
+#:   at 940 nm: close to dark.
+#: * fluorescent (500 lux): 0.25 — Hg/Ar tubes emit weak near-IR lines (Ar 912 / 965 nm) and
+#:   phosphor tails: a few % of a tungsten source's 940 nm power per lux.
+#: * halogen (1000 lux): 15 — a ≈3000 K tungsten-halogen filament peaks near 1 µm; per lux it
+#:   puts ≈30× a fluorescent tube's power into the 940 nm band, and here at twice the lux.
+#:
+#: The ratios follow from the spectra; the absolute scale is anchored only by A = 1 ≈ the
+#: LCSPCData lab, so the individual values are guesses within a factor ≈2.
 AMBIENT_PRESETS: dict[str, float] = {
     "dark": 0.05,
-    "dim_led": 1.0,
-    "fluorescent": 2.0,
+    "dim_led": 0.06,
+    "fluorescent": 0.25,
     "halogen": 15.0,
 }
 
