@@ -13,9 +13,10 @@ median stops at the wrong plateau in half of real histograms, sensor-model.md §
    ``[min_j (h_(j+m-1)) - r, max_j h_(j) + r]`` over the sorted runs j with
    ``h_(j+m-1) - h_(j) < 2r``; the interval is intersected over r = σ, 2σ, 3σ and with
    [min h, max h] (the maximum of a sum of Gaussians lies in the data's hull).
-3. A grid of step σ/4 over that interval; the two best grid local maxima are refined by a
-   safeguarded Newton iteration on f' (mean-shift step when f is not concave there), and the best
-   refined point is the mode.
+3. A grid of step σ/4 over that interval. The three sampled local maxima with the highest
+   parabola-interpolated value each bracket a local maximum of f within +-1 step; each bracket
+   is searched by golden section (robust where f is flat or convex), polished by two Newton
+   steps on f', and the highest result (or grid point) is the mode.
 
 The density is evaluated in float32 on values shifted to the search interval (far-away bins
 contribute exactly 0 either way); the result agrees with a brute-force 0.001-count grid search to
@@ -244,3 +245,4 @@ def _best_peaks(x: np.ndarray, f: np.ndarray, k: int) -> np.ndarray:
     r = np.arange(rows)[:, None]
     cand = np.where(np.isfinite(score[r, cand]), cand, np.argmax(f, axis=1)[:, None])
     return x[r, cand]
+
