@@ -123,7 +123,7 @@ def test_batch_equals_single_frames(small_model, robot_mean):
     for i in range(20):
         one = det.detect(H[i], q[i])
         assert one.segments == batch[i].segments
-        np.testing.assert_allclose(one.p, batch.p[i])
+        np.testing.assert_allclose(one.p, batch.p[i], atol=1e-6)   # 1-D vs batch KDE: float32 level
     assert batch.detected[::2].all()
 
 

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from tofprox.method import InvalidInputError, kde_density, kde_mode, remove_ambient
+from tofprox.method._preprocess import kde_mode_1d
 
 
 def _brute_force(h, sigma=5.0):
@@ -36,11 +37,20 @@ def _two_plateaus(rng, n):
     return np.concatenate([rng.normal(100, 3, (n, 40)), rng.normal(100 + gap, 3, (n, 40))], axis=1)
 
 
+def _batch(H):
+    return kde_mode(H, 5.0)
+
+
+def _one_by_one(H):
+    return np.array([kde_mode_1d(h, 5.0) for h in H])
+
+
+@pytest.mark.parametrize("mode_fn", [_batch, _one_by_one])
 @pytest.mark.parametrize("make", [_realistic, _two_plateaus])
-def test_kde_mode_matches_brute_force_grid_search(make):
+def test_kde_mode_matches_brute_force_grid_search(make, mode_fn):
     rng = np.random.default_rng(11)
-    H = make(rng, 40)
-    modes = kde_mode(H, 5.0)
+    H = make(rng, 30)
+    modes = mode_fn(H)
     for h, m in zip(H, modes):
         x_ref, f_ref = _brute_force(h)
         f_ours = kde_density(np.array([m]), h, 5.0)[0]

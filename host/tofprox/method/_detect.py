@@ -21,8 +21,8 @@ from tofprox.method._interpolate import blend
 from tofprox.method._model import ReferenceModel
 from tofprox.method._params import N_BINS, DetectionParams
 from tofprox.method._peaks import subbin_peaks
-from tofprox.method._preprocess import remove_ambient
-from tofprox.method._validate import as_histograms, as_joint_states
+from tofprox.method._preprocess import kde_mode_1d, remove_ambient
+from tofprox.method._validate import InvalidInputError, as_histograms, as_joint_states
 
 __all__ = ["Segment", "Detection", "DetectionBatch", "Detector"]
 
@@ -153,8 +153,9 @@ class Detector:
             self.calibration.check_boot(boot_counter)
         H, single = as_histograms(hist, N_BINS)
         Q, q_single = as_joint_states(q, self.model.joint_indices, n_rows=len(H))
-        batch = self._detect_batch(H, Q)
-        return batch[0] if single and q_single else batch
+        if single and q_single:
+            return self._detect_one(H[0], Q)
+        return self._detect_batch(H, Q)
 
     def likelihood(self, hist, q) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(p, h, inside)``: per-bin likelihood and processed histogram over the detection bins.
@@ -187,10 +188,40 @@ class Detector:
         p[~inside] = np.nan
         return p, inside
 
+    def _detect_one(self, h: np.ndarray, q: np.ndarray) -> Detection:
+        """Single-frame fast path: the same steps as the batch, with few numpy calls."""
+        if self._h_calib is not None:
+            h = h + self._h_calib
+        w0, w1 = self.params.window
+        x = h[w0:w1 + 1]
+        if self.params.preprocess:
+            x = x - kde_mode_1d(x, self.params.kde_sigma)
+            l1 = float(np.abs(x).sum())
+            if not l1 > 0:
+                raise InvalidInputError("the histogram is flat: nothing left after ambient removal",
+                                        "check the sensor output, or disable preprocessing")
+            x = x / l1
+        t = x[self._cols]
+        vertices, weights, inside = self._interp.locate(q)
+        if not inside[0]:
+            return Detection(None, (), np.full(t.size, np.nan), self._first, True)
+        w = weights[0]
+        mu = w @ self._M[vertices[0]]
+        var = np.maximum(w @ self._V[vertices[0]], self.variance_floor)
+        d = t - mu
+        p = np.exp(-(d * d) / (2.0 * var))
+        if not (p < self.params.t).any():
+            return Detection(None, (), p, self._first, False)
+        return self._segments(x[None, :], t[None, :], p[None, :], inside)[0]
+
     def _detect_batch(self, H: np.ndarray, Q: np.ndarray) -> DetectionBatch:
         X = self._process(H)
         T = X[:, self._cols]
         p, inside = self._p(T, Q)
+        return self._segments(X, T, p, inside)
+
+    def _segments(self, X: np.ndarray, T: np.ndarray, p: np.ndarray, inside: np.ndarray) -> DetectionBatch:
+        H = X
         flags = (p < self.params.t) & inside[:, None]
         rows, starts, ends = _runs(flags, self.params.c)
         distance = np.full(len(H), np.nan)

@@ -25,11 +25,13 @@ better than 0.01 count (tests/method/test_preprocess.py).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from tofprox.method._validate import InvalidInputError
 
-__all__ = ["kde_density", "kde_mode", "remove_ambient"]
+__all__ = ["kde_density", "kde_mode", "kde_mode_1d", "remove_ambient"]
 
 _GRID_STEP_SIGMAS = 0.25
 _N_REFINE = 3              # coarse local maxima refined per histogram
@@ -246,3 +248,62 @@ def _best_peaks(x: np.ndarray, f: np.ndarray, k: int) -> np.ndarray:
     cand = np.where(np.isfinite(score[r, cand]), cand, np.argmax(f, axis=1)[:, None])
     return x[r, cand]
 
+
+
+_ARANGE32 = np.arange(4096, dtype=np.float32)
+_FINE_OFFSETS = np.arange(-8, 9, dtype=np.float32) / np.float32(8.0)     # in coarse steps
+_FINER_OFFSETS = np.arange(-8, 9, dtype=np.float32) / np.float32(64.0)
+
+
+def _dens1(x: np.ndarray, v32: np.ndarray, inv2s2: np.float32) -> np.ndarray:
+    d = x[..., None] - v32
+    d *= d
+    d *= -inv2s2
+    return np.exp(d, out=d).sum(axis=-1)
+
+
+def kde_mode_1d(window, sigma: float = 5.0) -> float:
+    """:func:`kde_mode` of one histogram with few numpy calls (the single-frame fast path).
+
+    Same provable search interval (r = 3σ only) and coarse grid as the batch path; each of the
+    three best coarse brackets is then resolved by two nested fine grids (step/8 over +-1 step,
+    then step/64 around the best of each bracket), and one Newton step polishes the winner.
+    """
+    v = np.sort(np.asarray(window, dtype=np.float64))
+    n = v.size
+    base = v[n // 2]
+    v32 = (v - base).astype(np.float32)
+    inv2s2 = np.float32(1.0 / (2.0 * sigma * sigma))
+    m = max(1, n // 4)
+    j = int(np.argmin(v32[m - 1:] - v32[:n - m + 1]))
+    f0 = float(_dens1(np.array([0.0, v32[j + m // 2]], dtype=np.float32), v32, inv2s2).max())
+    r = 3.0 * sigma
+    need = int(np.ceil(f0 * (1.0 - 1e-5) - n * math.exp(-r * r / (2.0 * sigma * sigma)) - 1e-6))
+    lo, hi = float(v32[0]), float(v32[-1])
+    if 1 < need <= n:
+        top, bot = v32[need - 1:], v32[:n - need + 1]
+        ok = (top - bot) <= 2.0 * r
+        if ok.any():
+            lo, hi = max(lo, float(top[ok].min()) - r), min(hi, float(bot[ok].max()) + r)
+    step = np.float32(_GRID_STEP_SIGMAS * sigma)
+    size = min(int((hi - lo) / step) + 2, _ARANGE32.size)
+    x = np.minimum(np.float32(lo) + step * _ARANGE32[:size], np.float32(hi))
+    g = _best_peaks(x[None, :], _dens1(x, v32, inv2s2)[None, :], _N_REFINE)[0]
+    x1 = g[:, None] + step * _FINE_OFFSETS                       # (3, 17)
+    b1 = x1[np.arange(len(g)), np.argmax(_dens1(x1, v32, inv2s2), axis=1)]
+    x2 = (b1[:, None] + step * _FINER_OFFSETS).ravel()           # (3 * 17,)
+    f2 = _dens1(x2, v32, inv2s2)
+    k = int(np.argmax(f2))
+    b2 = x2[k]
+    dv = v32 - b2
+    w = np.exp(-(dv * dv) * inv2s2)
+    wd = w * dv
+    s0, s1, s2 = float(w.sum()), float(wd.sum()), float((wd * dv).sum())
+    curv = s0 - s2 / (sigma * sigma)
+    best = float(b2)
+    if curv > 0:
+        limit = float(step) / 64.0
+        cand = np.float32(best + min(max(s1 / curv, -limit), limit))
+        if float(_dens1(np.array([cand]), v32, inv2s2)[0]) >= float(f2[k]):
+            best = float(cand)
+    return float(base) + best
