@@ -112,3 +112,16 @@ def test_grid_subsample_and_inference(grid):
     assert inferred.count == grid.count
     np.testing.assert_allclose(inferred.step, grid.step)
     assert GridSpec.infer(shuffled[1:], grid.joints) is None
+
+
+def test_kuhn_single_query_path_matches_batch(grid):
+    rng = np.random.default_rng(7)
+    kuhn = KuhnInterpolator(grid)
+    q = np.concatenate([_inside_queries(grid, 200, rng), grid.nodes()[:20], [grid.stop, grid.start]])
+    v, w, _ = kuhn.locate(q)
+    for i, qi in enumerate(q):
+        verts, weights = kuhn.locate_one(qi)
+        values = np.random.default_rng(i).normal(size=(grid.n_poses, 2))
+        np.testing.assert_allclose(weights @ values[verts], blend(values, v[i:i + 1], w[i:i + 1])[0],
+                                   atol=1e-12)
+    assert kuhn.locate_one(np.array(grid.stop) + [0, 0.01, 0]) is None

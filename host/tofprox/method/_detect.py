@@ -132,6 +132,7 @@ class Detector:
         self.params = params
         self.calibration = calibration if params.calibrate else None
         self._interp = model.interpolator(params.interpolation)
+        self._locate_one = getattr(self._interp, "locate_one", None)
         w0 = params.window[0]
         t0, t1 = params.detection_bins
         self._first = t0
@@ -202,17 +203,21 @@ class Detector:
                                         "check the sensor output, or disable preprocessing")
             x = x / l1
         t = x[self._cols]
-        vertices, weights, inside = self._interp.locate(q)
-        if not inside[0]:
+        if self._locate_one is not None:
+            found = self._locate_one(q[0])
+        else:
+            vertices, weights, inside = self._interp.locate(q)
+            found = (vertices[0], weights[0]) if inside[0] else None
+        if found is None:
             return Detection(None, (), np.full(t.size, np.nan), self._first, True)
-        w = weights[0]
-        mu = w @ self._M[vertices[0]]
-        var = np.maximum(w @ self._V[vertices[0]], self.variance_floor)
+        vertices, w = found
+        mu = w @ self._M[vertices]
+        var = np.maximum(w @ self._V[vertices], self.variance_floor)
         d = t - mu
         p = np.exp(-(d * d) / (2.0 * var))
         if not (p < self.params.t).any():
             return Detection(None, (), p, self._first, False)
-        return self._segments(x[None, :], t[None, :], p[None, :], inside)[0]
+        return self._segments(x[None, :], t[None, :], p[None, :], np.ones(1, dtype=bool))[0]
 
     def _detect_batch(self, H: np.ndarray, Q: np.ndarray) -> DetectionBatch:
         X = self._process(H)

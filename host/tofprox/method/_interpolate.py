@@ -159,6 +159,12 @@ class KuhnInterpolator:
         c = np.array(grid.count)
         self._strides = np.array([int(np.prod(c[a + 1:])) for a in range(len(c))], dtype=np.intp)
         self._tol = RANGE_TOL_RAD * self._inv_step
+        self._start_f = self._start.tolist()
+        self._inv_step_f = self._inv_step.tolist()
+        self._upper_f = self._upper.tolist()
+        self._max_base_f = self._max_base.tolist()
+        self._strides_f = self._strides.tolist()
+        self._tol_f = self._tol.tolist()
 
     def locate(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Vertices (N, d+1), weights (N, d+1) and inside mask (N,) for joint states q (N, d), rad."""
@@ -177,6 +183,28 @@ class KuhnInterpolator:
         vertices[:, 0] = base @ self._strides
         vertices[:, 1:] = vertices[:, :1] + np.cumsum(self._strides[order], axis=1)
         return vertices, weights, inside
+
+    def locate_one(self, q) -> tuple[list[int], np.ndarray] | None:
+        """:meth:`locate` for one joint state (d,) in plain Python (single-frame fast path).
+
+        Returns ``(vertices, weights)``, or None if q lies outside the grid.
+        """
+        d = len(self._strides)
+        u = [(float(q[a]) - self._start_f[a]) * self._inv_step_f[a] for a in range(d)]
+        for a in range(d):
+            if not -self._tol_f[a] <= u[a] <= self._upper_f[a] + self._tol_f[a]:
+                return None
+        base = [min(max(math.floor(u[a]), 0), self._max_base_f[a]) for a in range(d)]
+        frac = [min(max(u[a] - base[a], 0.0), 1.0) for a in range(d)]
+        order = sorted(range(d), key=lambda a: -frac[a])
+        vertex = sum(base[a] * self._strides_f[a] for a in range(d))
+        vertices = [vertex]
+        weights = [1.0 - frac[order[0]]]
+        for k, a in enumerate(order):
+            vertex += self._strides_f[a]
+            vertices.append(vertex)
+            weights.append(frac[a] - (frac[order[k + 1]] if k + 1 < d else 0.0))
+        return vertices, np.array(weights)
 
     def simplices(self) -> np.ndarray:
         """All Kuhn simplices of the grid as (n_cells * d!, d+1) flat vertex indices (for tests)."""
