@@ -2,6 +2,7 @@
 """The per-power-up additive bias (paper §IV-D) and its removal by the paper's calibration."""
 
 import numpy as np
+import pytest
 
 from tofprox.sim import PowerState, SimScene, SimWorld, random_grid_q, reference_grid
 from tofprox.sim.electronics import POWER_BIAS_RMS, bias_pattern
@@ -52,3 +53,26 @@ def test_bias_scales_with_the_pulse_count_and_sits_on_zone_channels_only():
     np.testing.assert_allclose(full[0, 1], p.bias(), atol=1e-6)
     np.testing.assert_allclose(half[0, 0], p.bias() / 2, atol=1e-6)
     np.testing.assert_allclose(full[0, 0], 0.0, atol=1e-9)
+
+
+def test_cover_window_raises_the_distance_zero_peak_and_calibration_still_removes_its_change():
+    from tofprox.sim.electronics import CROSSTALK_COUNTS
+
+    q = HOME_Q[None]
+    bare = SimScene(SimWorld(robot=False), n_side=8).render_mean(q, ambient="dark")[0, 0]
+    cover = SimScene(SimWorld(robot=False, crosstalk="cover"), n_side=8).render_mean(q, ambient="dark")[0, 0]
+    extra = (cover - bare)[:30].sum()
+    assert extra == pytest.approx(CROSSTALK_COUNTS["cover"] - CROSSTALK_COUNTS["bare"], rel=0.05)
+    assert np.argmax(cover) in (13, 14)
+    # A new power-up changes the crosstalk scale; the change is the same at every pose.
+    scene = SimScene(SimWorld(crosstalk="cover"), n_side=8)
+    a, b = PowerState(crosstalk_scale=0.85), PowerState(crosstalk_scale=1.15)
+    qs = np.vstack([reference_grid(HOME_Q)[:1], random_grid_q(np.random.default_rng(5), 3, HOME_Q)])
+    diff = scene.render_mean(qs, power=b)[:, 0] - scene.render_mean(qs, power=a)[:, 0]
+    assert np.abs(diff[0, 10:16]).max() > 1000
+    np.testing.assert_allclose(diff[1:, :16], np.broadcast_to(diff[:1, :16], (3, 16)), rtol=0.02, atol=2.0)
+
+
+def test_unknown_crosstalk_setup_is_refused():
+    with pytest.raises(ValueError, match="bare' or 'cover"):
+        SimWorld(crosstalk="glass")

@@ -16,7 +16,7 @@ from tofprox.interfaces import N_BINS
 from tofprox.sim.pulse import REFERENCE_IRF, ZERO_BIN, ZONE_IRF, IrfShape, kernel_matrix
 
 __all__ = ["COUNT_CAP", "REFERENCE_PULSES", "FRAME_GAIN_CV", "FRAME_SHIFT_SD",
-           "POWER_BIAS_RMS", "POWER_BIAS_CORR_BINS", "bias_pattern", "AMBIENT_PRESETS", "ElectronicsParams", "PowerState",
+           "POWER_BIAS_RMS", "CROSSTALK_COUNTS", "POWER_BIAS_CORR_BINS", "bias_pattern", "AMBIENT_PRESETS", "ElectronicsParams", "PowerState",
            "ambient_level", "irf_bins", "zone_counts", "reference_counts", "pile_up", "sample_counts"]
 
 #: Largest count a bin can hold (24 bits).
@@ -87,6 +87,12 @@ class ElectronicsParams:
     zone_irf: IrfShape = ZONE_IRF
     reference_irf: IrfShape = REFERENCE_IRF
 
+
+#: Area (counts at 4·10⁶ pulses) of the crosstalk ("distance-zero") peak per sensor build
+#: (sensor-model.md §6.1): "bare" [M] ≈150 (LCSPCData, planar set: no window); "cover" [F]
+#: 1.0·10⁴, the geometric middle of the 5.1·10³–1.9·10⁴ the ams driver's sample calibration
+#: reports for zone channels behind a cover window.
+CROSSTALK_COUNTS: dict[str, float] = {"bare": 150.0, "cover": 1.0e4}
 
 #: RMS (counts per bin at 4·10⁶ pulses) of the per-power-up additive bias [F to the paper's
 #: ablation, see :class:`PowerState`].

@@ -19,7 +19,7 @@ from typing import Sequence
 import numpy as np
 
 from tofprox.interfaces import N_BINS
-from tofprox.sim.electronics import (REFERENCE_PULSES, ElectronicsParams, PowerState, ambient_level,
+from tofprox.sim.electronics import (CROSSTALK_COUNTS, REFERENCE_PULSES, ElectronicsParams, PowerState, ambient_level,
                                      reference_counts, sample_counts, zone_counts)
 from tofprox.sim.kinematics import link_poses
 from tofprox.sim.onchip import onchip_distances
@@ -85,7 +85,8 @@ class SimScene:
     ray_seed:
         Seed of the stratified jitter, fixed so that sweeps are smooth in q.
     radiometry, electronics:
-        Physical constants.
+        Physical constants; ``electronics.crosstalk_counts`` is replaced by the world's
+        crosstalk setup (``world.crosstalk``: "bare" or "cover").
     chunk:
         Poses cast per vectorised batch (memory ≈ chunk × rays × 200 B).
     nlos_gain:
@@ -116,7 +117,8 @@ class SimScene:
         self.n_side = int(n_side)
         self.ray_seed = int(ray_seed)
         self.radiometry = radiometry
-        self.electronics = electronics
+        self.electronics = dataclasses.replace(electronics,
+                                               crosstalk_counts=CROSSTALK_COUNTS[world.crosstalk])
         self.chunk = int(chunk)
         self.nlos_gain = float(nlos_gain)
         self.leak = float(leak)

@@ -128,10 +128,23 @@ class SimWorld:
         External objects.
     environment:
         Extra static parts (e.g. :func:`floor_plane`), counted as external (not robot).
+    crosstalk:
+        ``"bare"`` sensor (default) or ``"cover"`` window in front of it: sets the crosstalk
+        ("distance-zero") peak, :data:`tofprox.sim.electronics.CROSSTALK_COUNTS`. Why the
+        default is bare for the robot too: the paper does not say its sensor had a cover; its
+        group's own TMF8820 captures (LCSPCData, planar set) are bare boards; and a cover peak
+        does not reproduce the paper's "no bin trimming" FPR 0.706 here either (full eval:
+        0.102 = base; the peak is pose independent, so the additive calibration removes its
+        power-up change exactly), while its IRF tail over bins 15–25 raised the distance MAE
+        from 2.3 to 4.3 cm. Use ``"cover"`` for a sensor behind a window or tape.
     """
 
     def __init__(self, q0=HOME_Q, mount: SensorMount = SensorMount(), finish: str = "taped",
-                 end_effector: bool = True, objects=(), environment=(), robot: bool = True) -> None:
+                 end_effector: bool = True, objects=(), environment=(), robot: bool = True,
+                 crosstalk: str = "bare") -> None:
+        if crosstalk not in ("bare", "cover"):
+            raise ValueError(f"unknown crosstalk setup {crosstalk!r}; use 'bare' or 'cover'")
+        self.crosstalk = crosstalk
         self.mount = mount
         self.finish = finish
         self.robot_parts: list[Part] = ((ur5_parts(finish) + (end_effector_parts() if end_effector else []))
