@@ -262,8 +262,8 @@ def _splat(transient: np.ndarray, rng_m: np.ndarray, lam: np.ndarray, slot: np.n
 def _three_bounce(parts, poses, best_t, best_part, best_geom, rays, radiometry):
     """Sensor → specular robot part → external object → (image source) → sensor paths.
 
-    Image-source approximation (sensor-model.md §7): the mirror ray from each specular hit is
-    cast against the external objects; weight k0·ρ_s²·ρ_obj·cosθ_obj·O(L)·dΩ/L² · nlos_gain
+    Image-source approximation (sensor-model.md §7): the mirror ray from each specular hit,
+    jittered within the Ward lobe, is cast against the external objects; weight k0·ρ_s²·ρ_obj·cosθ_obj·O(L)·dΩ/L² · nlos_gain
     at range L = r1 + r2, where cosθ_obj is taken w.r.t. the returning mirror direction.
     """
     n_batch, n_rays = best_t.shape
@@ -287,6 +287,13 @@ def _three_bounce(parts, poses, best_t, best_part, best_geom, rays, radiometry):
         n_sensor = np.einsum("...ji,...rj->...ri", rot, hit.normal)  # rotᵀ · n_local
         n_sensor = np.broadcast_to(n_sensor, (n_batch, n_rays, 3))
         refl = d - 2 * np.sum(d * n_sensor, axis=-1, keepdims=True) * n_sensor
+        # Jitter within the Ward lobe (sensor-model.md §7): the rough surface scatters the mirror
+        # ray by ≈ α_x along the tangent and α_y across it. Fixed seed: smooth in the pose.
+        t_sensor = np.broadcast_to(np.einsum("...ji,...rj->...ri", rot, hit.tangent), (n_batch, n_rays, 3))
+        b_sensor = np.cross(n_sensor, t_sensor)
+        jit = np.random.default_rng(7919 + k).standard_normal((2, n_batch, n_rays, 1))
+        refl = refl + part.material.alpha_x * jit[0] * t_sensor + part.material.alpha_y * jit[1] * b_sensor
+        refl /= np.linalg.norm(refl, axis=-1, keepdims=True)
         mirror = np.where(sel[..., None], refl, mirror)
         p_hit = np.where(sel[..., None], d * best_t[..., None], p_hit)
         rho_s = np.where(sel, part.material.rho_s, rho_s)
