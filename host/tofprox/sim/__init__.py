@@ -30,6 +30,13 @@ Batch API for sweeps and evaluation::
     mean = scene.render_posed(world_parts, sensor_poses)   # explicit sensor poses, no robot
     power = PowerState.draw(rng)                           # a power-up (gain, shift, crosstalk, bias)
 
+Fidelity choices beyond sensor-model.md (labelled [G]/[M]/[F] where they are defined):
+soft zone edges (Gaussian PSF σ 1.5° [G], ``SimScene(zone_blur_deg=...)``); per-frame gain
+(0.4 %) and time (0.015 bin) jitter before Poisson noise [M, ``sample_counts``]; a per-power-up
+additive, pose-independent bias (``PowerState.draw``; magnitude fitted to the paper's
+no-calibration ablation, nothing else quantifies it); ``SimWorld(crosstalk="bare"|"cover")``
+(default bare, see :class:`SimWorld`).
+
 Channels: 0 = reference, 1..9 = zones of the 3x3 map (zone index i ↔ channel i + 1).
 Custom SPAD map: channel 5 is the 10°-diagonal detection zone (``zones="paper"``);
 ``zones="map1"`` gives SPAD map 1's 0.032 sr centre zone there (the real data sets).

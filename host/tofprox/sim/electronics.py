@@ -96,7 +96,7 @@ CROSSTALK_COUNTS: dict[str, float] = {"bare": 150.0, "cover": 1.0e4}
 
 #: RMS (counts per bin at 4·10⁶ pulses) of the per-power-up additive bias [F to the paper's
 #: ablation, see :class:`PowerState`].
-POWER_BIAS_RMS = 30.0
+POWER_BIAS_RMS = 27.0
 #: Correlation length (bins, Gaussian kernel SD) of the per-power-up bias pattern [G].
 POWER_BIAS_CORR_BINS = 6.0
 
@@ -147,9 +147,9 @@ class PowerState:
     calibration / offset correction runs at start-up), so every bin gets a smooth offset that
     is the same at every robot pose. It is added after pile-up, so it is exactly additive and
     pose independent and the paper's additive calibration removes it at any pose. Its
-    magnitude (:data:`POWER_BIAS_RMS`, 30 counts RMS over the bins) is
-    **fitted to the paper's ablation** (no calibration FPR 0.917): no other source quantifies
-    it, and the LCSPCData runs (sensor-model.md §6.4) are too few to measure it.
+    magnitude (:data:`POWER_BIAS_RMS`, 27 counts RMS over the bins) is
+    **fitted to the paper's ablation** (no calibration FPR 0.917; full eval: RMS 25 → 0.82,
+    30 → 0.97, so 27): no other source quantifies it, and the LCSPCData runs (sensor-model.md §6.4) are too few to measure it.
     """
 
     gain: float = 1.0

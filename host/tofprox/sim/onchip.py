@@ -16,6 +16,16 @@ the chip reports the closest *strong* peaks only. Steps, per histogram:
    the strongest return — the blind spot the paper demonstrates.
 5. Distances from the parabolic sub-bin peak through b(r) (mm, 0 = none), objects sorted by
    distance; confidence = min(255, round(SNR)).
+
+Known difference from the paper: its on-chip estimates never exceeded ≈5 cm (the nearest robot
+surface dominates), while here the best of two often is the object itself (and can lie far
+beyond 5 cm). The reason is the simulated geometry, not this algorithm: on the default mount
+(zone's upper edge parallel to the tube, 4 cm above it) only ≈0.3 % of the detection zone's
+rays hit the forearm tube, first at ≈0.3 m, so no robot surface lies within 5 cm of the
+sensor and nothing near can dominate. The paper's ≈5 cm return is probably the tube surface
+right below the sensor or the mount itself, seen through the zone's lower edge or through
+lens flare stronger than the ``leak`` term of :class:`tofprox.sim.scene.SimScene`; the sources
+give neither the mount drawing nor a near-range histogram of the setup, so it is not modelled.
 """
 
 from __future__ import annotations

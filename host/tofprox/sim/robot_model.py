@@ -97,7 +97,11 @@ class SensorMount:
         looking straight along the link from the +z side, the wrist-1 column fills the whole
         10° zone in every pose of the reference grid, so the readings would not depend on
         q4–q6 at all; turned 8°, the zone sees the column's edge (always) and, past it, the
-        wrist-2 housing, flange and end effector as q4–q6 move them.
+        wrist-2 housing, flange and end effector as q4–q6 move them. Sensitivity (full
+        evaluation, 2026-12): at 4° the base FPR between grid nodes falls from ≈0.09 to
+        0.013 (paper 0.002), but only because the static column then fills the zone and the
+        readings vary by ≈1 % over the whole grid (TPR 0.99 vs the paper's 0.79); 8° is kept
+        until a photo or drawing of the paper's mount settles the yaw.
     """
 
     link: str = "forearm_link"
