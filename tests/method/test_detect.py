@@ -183,3 +183,20 @@ def test_wrong_inputs_give_clear_messages(hist, q, match):
     with pytest.raises(InvalidInputError, match=match):
         det.detect(hist, q)
     assert issubclass(InvalidInputError, ValueError)
+
+
+def test_scattered_model_uses_delaunay_and_flags_outside_hull(robot_mean):
+    rng = np.random.default_rng(9)
+    J = rng.uniform(-1.0, 1.0, (60, 3))
+    J[:8] = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])   # hull = cube
+    hists = rng.poisson(robot_mean(J)[:, None, :], (len(J), 20, 128))
+    model = ReferenceModel.from_arrays(J, hists)
+    assert model.grid is None and model.default_method == "delaunay"
+    det = Detector(model, DetectionParams(calibrate=False))
+    q = np.array([0.1, -0.2, 0.3])
+    assert not det.detect(rng.poisson(robot_mean(q[None])[0]), q).out_of_range
+    assert det.detect(rng.poisson(robot_mean(q[None])[0]), q + [2.0, 0, 0]).out_of_range
+    with pytest.raises(ConfigError, match="regular grid"):
+        Detector(model, DetectionParams(calibrate=False, interpolation="kuhn"))
+    nearest = Detector(model, DetectionParams(calibrate=False, interpolation="nearest"))
+    assert nearest.detect(rng.poisson(robot_mean(q[None])[0]), q + [2.0, 0, 0]).out_of_range

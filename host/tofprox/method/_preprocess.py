@@ -36,7 +36,7 @@ __all__ = ["kde_density", "kde_mode", "kde_mode_1d", "remove_ambient"]
 _GRID_STEP_SIGMAS = 0.25
 _N_REFINE = 3              # coarse local maxima refined per histogram
 _NEWTON_ITERS = 2
-_GOLDEN_ITERS = 9
+_GOLDEN_ITERS = 5
 _GOLDEN = (5 ** 0.5 - 1) / 2
 _CHUNK = 4096              # rows per block (bounds the (rows, grid, bins) temporaries)
 
