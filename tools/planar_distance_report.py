@@ -7,7 +7,7 @@ Usage: .venv/bin/python tools/planar_distance_report.py [PATH_TO_distance_data.j
 
 import sys
 
-from tofprox.method._planar import format_planar_report, planar_distance_report
+from tofprox.method import format_planar_report, planar_distance_report
 
 
 def main(argv: list[str]) -> int:

@@ -21,6 +21,7 @@ from tofprox.method._interpolate import (DelaunayInterpolator, GridSpec, KuhnInt
                                          NearestInterpolator)
 from tofprox.method._model import MODEL_FORMAT_VERSION, ReferenceModel
 from tofprox.method._params import BinDistanceMap, DetectionParams
+from tofprox.method._planar import format_planar_report, planar_distance_report
 from tofprox.method._preprocess import kde_density, kde_mode, remove_ambient
 from tofprox.method._validate import InvalidInputError
 
@@ -43,8 +44,10 @@ __all__ = [
     "calibrate",
     "cross_validate_bin_distance",
     "fit_bin_distance",
+    "format_planar_report",
     "kde_density",
     "kde_mode",
     "peak_positions",
+    "planar_distance_report",
     "remove_ambient",
 ]
