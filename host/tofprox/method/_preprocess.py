@@ -38,7 +38,7 @@ _N_REFINE = 3              # coarse local maxima refined per histogram
 _NEWTON_ITERS = 2
 _GOLDEN_ITERS = 5
 _GOLDEN = (5 ** 0.5 - 1) / 2
-_CHUNK = 4096              # rows per block (bounds the (rows, grid, bins) temporaries)
+_CHUNK = 1024              # rows per block (bounds the (rows, grid, bins) temporaries)
 
 
 def kde_density(x, values, sigma: float) -> np.ndarray:
