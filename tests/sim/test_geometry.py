@@ -59,3 +59,18 @@ def test_known_answers():
     side = Cylinder(0.5, -0.2, 0.2).intersect(np.array([-1.0, 0, 0]), np.array([1.0, 0, 0]))
     assert side.t == pytest.approx(0.5)
     np.testing.assert_allclose(side.tangent, [0, 0, 1])
+
+
+def test_binary_stl_is_read_and_a_truncated_one_is_refused(tmp_path):
+    from tofprox.sim.geometry import Mesh
+
+    tri = np.array([[[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.0, 0.2, 0.3]]], dtype="<f4")
+    rec = np.zeros(1, dtype=[("n", "<f4", 3), ("v", "<f4", (3, 3)), ("attr", "<u2")])
+    rec["v"] = tri
+    good = tmp_path / "one.stl"
+    good.write_bytes(b"\0" * 80 + np.uint32(1).tobytes() + rec.tobytes())
+    np.testing.assert_allclose(Mesh.from_stl(good).triangles, tri, rtol=1e-6)
+    bad = tmp_path / "cut.stl"
+    bad.write_bytes(good.read_bytes()[:-10])
+    with pytest.raises(ValueError, match="cut.stl: truncated"):
+        Mesh.from_stl(bad)

@@ -24,8 +24,9 @@ CASES = {"pyramid": ("pyramid/pyramid.json", "pyramid/pyramid2.stl", 0.9, (0.7, 
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_centre_zone_of_posed_captures(name):
     capture, stl, min_agree, amp_range = CASES[name]
-    if not (ROOT / capture).is_file() or not (ROOT / stl).is_file():
-        pytest.skip(f"LCSPCData {name} files not found under {ROOT} (needs ../shared/external)")
+    if not shared_external_dir().is_dir():  # only the absent folder skips; a missing file fails
+        pytest.skip(f"real captures not available: {shared_external_dir()} is absent (../shared/external)")
+    assert (ROOT / stl).is_file(), f"{ROOT / stl} is missing from ../shared/external"
     real = load_uw_json(ROOT / capture)
     tri = Mesh.from_stl(ROOT / stl).triangles
     z = tri[:, :, 2]

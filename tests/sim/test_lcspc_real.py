@@ -10,8 +10,9 @@ from tofprox.sim.pulse import ZONE_IRF, kernel_matrix
 
 ROOT = shared_external_dir() / "LCSPCData" / "real"
 FILES = ["bust/bust.json", "pyramid/pyramid.json", "tall_block/tall_block.json"]
-pytestmark = pytest.mark.skipif(not all((ROOT / f).is_file() for f in FILES),
-                                reason=f"LCSPCData captures not found under {ROOT} "
+# Skip only when the shared folder is absent; a missing file inside it is a failure, not a skip.
+pytestmark = pytest.mark.skipif(not shared_external_dir().is_dir(),
+                                reason=f"real captures not available: {shared_external_dir()} is absent "
                                 "(needs ../shared/external beside the checkout)")
 
 

@@ -17,9 +17,14 @@ def test_irf_kernel_conserves_area_and_puts_the_mode_at_b_r():
     assert np.argmax(row) == 30
     x = np.linspace(-3, 10, 130001)
     assert x[np.argmax(ZONE_IRF.pdf(x))] == pytest.approx(ZONE_IRF.mode_offset, abs=1e-3)
-    # Measured binned shape (§5.2): the bin after the peak holds ≈0.5–0.75 of the peak.
-    centred = kernel_matrix(ZONE_IRF, 0.0)[int(round((30 + ZONE_IRF.mode_offset) * 8))]
-    assert 0.45 < centred[31] / centred[30] < 0.8 or 0.45 < centred[30] / centred[31] < 0.8
+    # Binned shape of the median model (sensor-model.md §5.2), Gaussian centre at the middle of
+    # bin 30: the peak is the next bin (+1) and the peak-normalised bins −2 … +11 are the doc's.
+    j = 245
+    centred = kernel_matrix(ZONE_IRF, 30 + ZONE_IRF.mode_offset - j / 8)[j]
+    doc = [0.002, 0.12, 0.82, 1.00, 0.51, 0.24, 0.12, 0.071, 0.046, 0.032, 0.024, 0.018, 0.014, 0.011]
+    assert np.argmax(centred) == 31
+    np.testing.assert_allclose(centred[28:42] / centred.max(), doc, atol=0.006)
+    assert centred.sum() / centred.max() == pytest.approx(3.06, rel=0.01)  # area ≈ 3.06 × peak
 
 
 def test_pile_up_is_coates_for_one_channel():
@@ -67,7 +72,10 @@ def test_counts_are_integers_capped_at_24_bits_and_seeded():
     mean = mean * 2.0  # beyond what a bin can hold
     counts = scene.sample(mean, 3, np.random.default_rng(1))
     assert counts.dtype == np.uint32 and counts.max() == COUNT_CAP
-    assert np.all(counts[..., :10] == np.round(counts[..., :10]))
+    m = np.broadcast_to(mean[:, None], counts.shape)  # (N, frames, C, 128)
+    over, under = m > 1.01 * COUNT_CAP, m < 0.99 * COUNT_CAP
+    assert over.any() and np.all(counts[over] == COUNT_CAP)  # a full bin saturates, never wraps
+    assert np.all(counts[under] < COUNT_CAP)
     again = scene.sample(mean, 3, np.random.default_rng(1))
     np.testing.assert_array_equal(counts, again)
 
@@ -93,8 +101,6 @@ def test_peak_follows_the_bin_distance_relation():
     for d in (0.1, 0.2, 0.35):
         m = scene.render_mean(HOME_Q, objects=[planar_target(d)], ambient=0)[0, 0]
         i = int(np.argmax(m))
-        a, b, c = m[i - 1:i + 2]
-        assert i - 1 <= range_to_bin(d) <= i + 1
         # Noise-free, so the peak bin is the one containing the mode (mode within ±0.5 of it).
         assert abs(range_to_bin(d) - i) <= 0.75  # the tail can make the next bin the largest
 

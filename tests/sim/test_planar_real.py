@@ -16,7 +16,9 @@ from tofprox.sim import HOME_Q, PowerState, SimScene, SimWorld, planar_target
 from tofprox.sim.electronics import REFERENCE_PULSES
 
 PATH = shared_external_dir() / PLANAR_SET
-pytestmark = pytest.mark.skipif(not PATH.is_file(), reason=f"real planar data not found at {PATH} "
+# Skip only when the shared folder is absent; a missing file inside it is a failure, not a skip.
+pytestmark = pytest.mark.skipif(not shared_external_dir().is_dir(),
+                                reason=f"real captures not available: {shared_external_dir()} is absent "
                                 "(needs ../shared/external beside the checkout)")
 
 
@@ -82,6 +84,20 @@ def test_fwhm_beyond_10cm(planar):
     assert np.all((w_sim > 2.1) & (w_sim < 2.8))
     assert abs(np.median(w_sim) - np.median(w_real)) < 0.15
 
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "product gap, issue 4 (FWHM 2.4-2.8 bins beyond 10 cm): the simulated pulse does not broaden "
+    "with distance as the real one does; with this estimator sim stays at 2.17-2.39 bins while real "
+    "grows to 2.5-2.76 at 0.3-0.4 m (capture-by-capture gap up to 0.3 bin). Remove the marker when fixed."))
+def test_fwhm_follows_the_real_captures_beyond_10cm(planar):
+    d, z, sim, _, _ = planar
+    sel = (d > 0.10) & (d <= 0.40)
+    gap = np.array([fwhm(s) - fwhm(r) for s, r in zip(sim[sel], z[sel])])
+    print(f"FWHM sim − real per capture: {gap.min():+.2f} … {gap.max():+.2f} bins")
+    assert np.abs(gap).max() < 0.15
+    w_sim = np.array([fwhm(h) for h in sim[sel]])
+    assert np.all((w_sim >= 2.4) & (w_sim <= 2.8))  # the issue's band
 
 def test_total_counts_within_factor_2(planar):
     d, z, sim, _, _ = planar

@@ -18,7 +18,7 @@ def test_each_power_up_draws_its_own_smooth_non_negative_bias():
     b = PowerState.draw(np.random.default_rng(2))
     ba, bb = a.bias(), b.bias()
     assert ba.shape == (128,) and ba.min() == 0.0 and bb.min() == 0.0
-    assert np.std(ba) == np.float64(POWER_BIAS_RMS) or abs(np.std(ba) - POWER_BIAS_RMS) < 1e-9
+    assert np.std(ba) == pytest.approx(POWER_BIAS_RMS, abs=1e-9)
     assert np.max(np.abs(ba - bb)) > POWER_BIAS_RMS        # power-ups differ
     assert np.mean(np.abs(np.diff(ba))) < 0.3 * np.std(ba)  # correlated over bins (smooth)
     np.testing.assert_array_equal(ba, PowerState.draw(np.random.default_rng(1)).bias())
