@@ -128,9 +128,10 @@ class Envelope:
             raise ConfigError("envelope: q_min and q_max need 6 joint angles each")
         if any(a > b for a, b in zip(self.q_min, self.q_max)):
             raise ConfigError("envelope: q_min must be ≤ q_max for every joint")
-        if not (0 < self.max_speed <= math.pi and 0 < self.max_accel <= 40.0):
-            raise ConfigError("envelope: max_speed must be in (0, π] rad/s and max_accel in "
-                              "(0, 40] rad/s²")
+        # 3.14 rad/s and 40 rad/s² are ur_rtde's own moveJ limits (it throws beyond them).
+        if not (0 < self.max_speed <= 3.14 and 0 < self.max_accel <= 40.0):
+            raise ConfigError("envelope: max_speed must be in (0, 3.14] rad/s and max_accel in "
+                              "(0, 40] rad/s² (the UR joint limits ur_rtde enforces)")
 
     def violations(self, q: Sequence[float], tol: float = 1e-9) -> list[str]:
         """Human-readable list of the joints of ``q`` outside the envelope (empty if inside)."""

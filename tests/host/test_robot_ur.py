@@ -28,7 +28,12 @@ class FakeArm:
         self.ts = 100.0
         self.connected = True
         self.protective_stop = False
+        self.emergency_stop = False
+        self.robot_mode = 7  # ROBOT_MODE_RUNNING
+        self.program_running = True
         self.moves = []
+        self.events = []  # constructor / disconnect order
+        self.stop_during_move = False  # a protective stop hits while moving
 
 
 class FakeReceive:
@@ -40,10 +45,11 @@ class FakeReceive:
         return list(self.arm.q)
 
     def getTimestamp(self):
-        self.arm.ts += 0.008
         return self.arm.ts
 
     def isConnected(self):
+        # Checked once per joint_state(): let a new 125 Hz sample arrive between polls.
+        self.arm.ts += 0.008
         return self.arm.connected
 
     def getSafetyMode(self):
@@ -53,31 +59,46 @@ class FakeReceive:
         return self.arm.protective_stop
 
     def isEmergencyStopped(self):
-        return False
+        return self.arm.emergency_stop
+
+    def getRobotMode(self):
+        return self.arm.robot_mode
 
     def disconnect(self):
-        pass
+        self.arm.events.append("recv.disconnect")
 
 
 class FakeControl:
+    """Behaves like ur_rtde's moveJ: False (no exception) on a protective stop or dead script,
+    std::range_error (ValueError) beyond 3.14 rad/s or 40 rad/s²."""
+
     def __init__(self, arm, host):
         self.arm = arm
 
-    def moveJ(self, q, speed, accel):
-        if self.arm.protective_stop:
+    def moveJ(self, q, speed=1.05, acceleration=1.4, asynchronous=False):
+        if not (0 <= speed <= 3.14 and 0 <= acceleration <= 40.0):
+            raise ValueError("The value is not within [0;3.14]")
+        if self.arm.protective_stop or not self.arm.program_running:
             return False
-        self.arm.moves.append((list(q), speed, accel))
+        self.arm.moves.append((list(q), speed, acceleration))
+        if self.arm.stop_during_move:
+            self.arm.q = [a + 0.5 * (b - a) for a, b in zip(self.arm.q, q)]  # stopped halfway
+            self.arm.protective_stop, self.arm.program_running = True, False
+            return False
         self.arm.q = list(q)
         return True
+
+    def isProgramRunning(self):
+        return self.arm.program_running
 
     def isConnected(self):
         return self.arm.connected
 
-    def stopJ(self, a):
+    def stopJ(self, a=2.0, asynchronous=False):
         self.arm.moves.append(("stop", a))
 
     def disconnect(self):
-        pass
+        self.arm.events.append("ctrl.disconnect")
 
 
 def make(arm, **kw):
@@ -85,11 +106,13 @@ def make(arm, **kw):
 
     def recv(host):
         counts["recv"] += 1
+        arm.events.append("recv.new")
         arm.connected = True
         return FakeReceive(arm, host)
 
     def ctrl(host):
         counts["ctrl"] += 1
+        arm.events.append("ctrl.new")
         return FakeControl(arm, host)
 
     robot = URRobot("10.0.0.2", envelope=ENV, control_factory=ctrl, receive_factory=recv,
@@ -131,6 +154,106 @@ def test_protective_stop_gives_clear_error():
     with pytest.raises(RobotError, match="PROTECTIVE STOP") as exc:
         robot.move_to([0.0] * 6, 0.5, 0.5)
     assert "teach pendant" in str(exc.value)
+    assert arm.moves == []  # refused before moveJ was even sent
+
+
+@pytest.mark.parametrize("state, match", [
+    ({"emergency_stop": True}, "EMERGENCY STOPPED"),
+    ({"robot_mode": 3}, "robot mode 3 = power off"),
+    ({"program_running": False}, "control script is not running"),
+])
+def test_not_ready_is_refused_before_movej(state, match):
+    arm = FakeArm()
+    robot, _ = make(arm)
+    for k, v in state.items():
+        setattr(arm, k, v)
+    with pytest.raises(RobotError, match=match):
+        robot.move_to([0.0, -1.5, 0.0, -1.5, 0.0, 0.1], 0.5, 0.5)
+    assert arm.moves == []
+
+
+def test_protective_stop_during_movej_returns_false_and_is_reported():
+    """ur_rtde's moveJ does not raise on a protective stop mid-move: it returns False."""
+    arm = FakeArm()
+    robot, _ = make(arm)
+    arm.stop_during_move = True
+    with pytest.raises(RobotError, match="rejected or interrupted.*PROTECTIVE STOP"):
+        robot.move_to([0.0, -1.5, 0.0, -1.5, 0.0, 0.4], 0.5, 0.5)
+    with pytest.raises(RobotError, match="PROTECTIVE STOP"):  # and nothing moves after it
+        robot.move_to([0.0, -1.5, 0.0, -1.5, 0.0, 0.0], 0.5, 0.5)
+    assert len(arm.moves) == 1
+
+
+def test_caps_include_ur_rtde_limits_and_motion_needs_an_envelope():
+    arm = FakeArm()
+    wide = Envelope(q_min=(-math.pi,) * 6, q_max=(math.pi,) * 6, max_speed=3.14, max_accel=40.0)
+    robot, _ = make(arm)
+    robot.envelope = wide
+    with pytest.raises(RobotError, match="exceed the caps"):
+        robot.move_to([0.0] * 6, math.pi, 1.0)  # π > 3.14: ur_rtde would throw ValueError
+    with pytest.raises(Exception, match="max_speed"):
+        Envelope(q_min=(-1.0,) * 6, q_max=(1.0,) * 6, max_speed=math.pi, max_accel=1.0)
+    robot.envelope = None
+    with pytest.raises(RobotError, match="without an envelope"):
+        robot.move_to([0.0] * 6, 0.5, 0.5)
+    assert arm.moves == []
+
+
+def test_movej_value_error_is_a_robot_error():
+    arm = FakeArm()
+    robot, _ = make(arm)
+
+    def range_error(q, speed, accel):
+        raise ValueError("The value is not within [0;3.14]")
+
+    robot._ctrl.moveJ = range_error
+    with pytest.raises(RobotError, match="moveJ failed: The value is not within"):
+        robot.move_to([0.0, -1.5, 0.0, -1.5, 0.0, 0.1], 0.5, 0.5)
+
+
+def test_joint_state_never_pairs_q_with_another_samples_timestamp():
+    """The receive thread may swap samples between getTimestamp and getActualQ."""
+    arm = FakeArm()
+
+    class Racy(FakeReceive):
+        calls = 0
+
+        def getTimestamp(self):
+            return self.arm.ts
+
+        def getActualQ(self):
+            Racy.calls += 1
+            q = list(self.arm.q)
+            if Racy.calls % 2 == 1:  # a new sample lands right after every other read
+                self.arm.ts += 0.008
+                self.arm.q = [self.arm.ts] * 6
+            return q
+
+    robot = URRobot("10.0.0.2", envelope=ENV, control_factory=lambda h: FakeControl(arm, h),
+                    receive_factory=lambda h: Racy(arm, h), probe=False, control=False)
+    arm.q = [arm.ts] * 6
+    for _ in range(6):
+        # q encodes the controller time of its sample; the stamp must come from the same one.
+        state = robot.joint_state()
+        assert robot._last_ts == state.q[0]
+
+
+def test_reconnect_disconnects_stale_interfaces_first():
+    arm = FakeArm()
+    robot, _ = make(arm)
+    arm.events.clear()
+    arm.connected = False
+    robot.joint_state()
+    assert arm.events == ["ctrl.disconnect", "recv.disconnect", "recv.new", "ctrl.new"]
+    assert arm.moves == []  # reconnecting moved nothing
+
+
+def test_control_interface_not_built_while_robot_is_not_ready():
+    arm = FakeArm()
+    arm.robot_mode = 5  # idle: brakes not released; the script upload would wait forever
+    with pytest.raises(RobotError, match="not ready to move"):
+        make(arm)
+    assert "ctrl.new" not in arm.events
 
 
 def test_reconnects_after_connection_loss():

@@ -31,7 +31,8 @@ from tofprox.errors import RobotError
 from tofprox.interfaces import JointState
 from tofprox.timesync import ClockSync
 
-__all__ = ["URRobot", "RTDE_PORT", "call_with_deadline", "probe_port", "probe_rtde"]
+__all__ = ["URRobot", "RTDE_PORT", "UR_JOINT_SPEED_MAX", "UR_JOINT_ACCEL_MAX", "call_with_deadline",
+           "probe_port", "probe_rtde"]
 
 #: The RTDE port of the UR controller.
 RTDE_PORT = 30004
@@ -39,6 +40,15 @@ RTDE_PORT = 30004
 SCRIPT_PORT = 30002
 #: RTDE package type REQUEST_PROTOCOL_VERSION ('V').
 _RTDE_REQUEST_PROTOCOL_VERSION = 86
+#: ur_rtde's own moveJ limits (``UR_JOINT_VELOCITY_MAX`` / ``UR_JOINT_ACCELERATION_MAX`` in
+#: rtde_control_interface.h): beyond them moveJ throws (std::range_error → ValueError).
+UR_JOINT_SPEED_MAX = 3.14  # rad/s
+UR_JOINT_ACCEL_MAX = 40.0  # rad/s²
+#: ``getRobotMode()`` value ROBOT_MODE_RUNNING (power on, brakes released).
+_ROBOT_MODE_RUNNING = 7
+_ROBOT_MODES = {-1: "no controller", 0: "disconnected", 1: "confirm safety", 2: "booting",
+                3: "power off", 4: "power on", 5: "idle", 6: "backdrive", 7: "running",
+                8: "updating firmware"}
 
 _HINT_NET = ("check that the robot is powered on, its IP is right and reachable (ping it), "
              "and that no other program holds the RTDE connection")
@@ -180,7 +190,16 @@ class URRobot:
 
     # -- connection ------------------------------------------------------------------------
     def connect(self) -> None:
-        """(Re)connect both interfaces, each under the deadline."""
+        """(Re)connect both interfaces, each under the deadline.
+
+        Stale interfaces are disconnected first: a second control interface alive next to an old
+        one would fight it over the control script. Before the control interface is built (it
+        uploads and waits, without a timeout, for its script to run), the receive side must
+        report the arm powered, brakes released and not stopped (:meth:`check_ready`).
+        Connecting never moves the robot.
+        """
+        self._drop_interfaces()
+        self._last_ts = self._last_state = None
         if self._probe:
             probe_rtde(self.host, self._rtde_port, self.connect_timeout_s)
             if self._want_control:
@@ -189,6 +208,7 @@ class URRobot:
                                         self.connect_timeout_s,
                                         f"RTDEReceiveInterface({self.host!r})")
         if self._want_control:
+            self._check_receive_ready()
             self._ctrl = call_with_deadline(lambda: self._control_factory(self.host),
                                             self.connect_timeout_s,
                                             f"RTDEControlInterface({self.host!r})")
@@ -205,21 +225,73 @@ class URRobot:
             raise RobotError(f"lost the connection to the UR controller at {self.host} and "
                              f"could not reconnect: {exc.message}", exc.hint) from exc
 
-    def close(self) -> None:
-        """Disconnect (best effort on each interface)."""
-        for iface in (self._ctrl, self._recv):
+    def _drop_interfaces(self) -> None:
+        """Disconnect and forget both interfaces (a lost one may raise; it is gone either way)."""
+        ctrl, recv, self._ctrl, self._recv = self._ctrl, self._recv, None, None
+        for iface in (ctrl, recv):
             if iface is not None:
-                iface.disconnect()
-        self._ctrl = self._recv = None
+                try:
+                    iface.disconnect()
+                except RuntimeError:
+                    pass  # already disconnected: ur_rtde raises when the socket is gone
+
+    def close(self) -> None:
+        """Disconnect both interfaces."""
+        self._drop_interfaces()
+
+    def _check_receive_ready(self) -> None:
+        """Raise :class:`RobotError` unless the arm can move: running, no protective/e-stop."""
+        r = self._recv
+        try:
+            mode = int(r.getRobotMode())
+            protective, emergency = bool(r.isProtectiveStopped()), bool(r.isEmergencyStopped())
+            safety = int(r.getSafetyMode())
+        except RuntimeError as exc:
+            raise RobotError(f"cannot read the robot's state from {self.host}: {exc}",
+                             _HINT_NET) from exc
+        if emergency:
+            raise RobotError(f"the UR at {self.host} is EMERGENCY STOPPED (safety mode {safety})",
+                             "release the emergency stop, reset it on the teach pendant, then "
+                             "retry (with --resume for a sweep)")
+        if protective:
+            raise RobotError(f"the UR at {self.host} is in PROTECTIVE STOP (safety mode "
+                             f"{safety})", "find the cause, unlock the protective stop on the "
+                             "teach pendant, then retry (with --resume for a sweep)")
+        if mode != _ROBOT_MODE_RUNNING:
+            raise RobotError(f"the UR at {self.host} is not ready to move (robot mode {mode} = "
+                             f"{_ROBOT_MODES.get(mode, 'unknown')})",
+                             "power the arm on and release the brakes on the teach pendant, "
+                             "then retry")
+
+    def check_ready(self) -> None:
+        """Raise :class:`RobotError` unless a motion command would be executed right now.
+
+        Checks the connection, the robot mode, protective / emergency stop and that the
+        ur_rtde control script runs (a protective stop aborts it while the RTDE socket stays
+        connected). Called before every move and by the sweep after every pose's capture.
+        """
+        with self._lock:
+            self._ensure_connected()
+            self._check_receive_ready()
+            if self._want_control:
+                try:
+                    running = bool(self._ctrl.isProgramRunning())
+                except RuntimeError as exc:
+                    raise RobotError(f"cannot read the program state of {self.host}: {exc}",
+                                     _HINT_NET) from exc
+                if not running:
+                    raise RobotError(f"the ur_rtde control script is not running on {self.host} "
+                                     "(stopped from the pendant, or aborted by a protective "
+                                     "stop)", "make sure the robot is in Remote Control mode "
+                                     "and rerun the command (with --resume for a sweep); it "
+                                     "uploads the script again")
 
     # -- Robot interface ---------------------------------------------------------------------
     def joint_state(self) -> JointState:
         """The controller's latest actual joint angles, stamped with host time of measurement."""
         with self._lock:
             self._ensure_connected()
-            q = np.asarray(self._recv.getActualQ(), dtype=np.float64)
-            ts = float(self._recv.getTimestamp())
-            now = time.monotonic()
+            q, ts, now = self._read_sample()
             if q.shape != (6,):
                 raise RobotError(f"RTDE returned {q.shape} joint angles, expected 6")
             if self._last_ts is not None and ts == self._last_ts and self._last_state is not None:
@@ -229,29 +301,53 @@ class URRobot:
             self._last_state = JointState(t=float(self._sync.to_host(int(round(ts * 1e6)))), q=q)
             return self._last_state
 
+    def _read_sample(self) -> tuple[np.ndarray, float, float]:
+        """(q, controller timestamp s, host time s) of ONE RTDE sample.
+
+        ur_rtde's receive thread replaces its state between our two getter calls now and
+        then; reading the timestamp before and after ``getActualQ`` and retrying when it
+        changed keeps q and its timestamp from different samples (8 ms apart at 125 Hz).
+        """
+        r = self._recv
+        for _ in range(5):
+            ts = float(r.getTimestamp())
+            q = np.asarray(r.getActualQ(), dtype=np.float64)
+            now = time.monotonic()
+            if float(r.getTimestamp()) == ts:
+                return q, ts, now
+        raise RobotError(f"RTDE samples from {self.host} changed under every read (5 tries)",
+                         "the receive interface is misbehaving; reconnect and retry")
+
     def move_to(self, q: Sequence[float], speed: float, accel: float) -> None:
         """Guarded, blocking moveJ to ``q`` (rad) at ``speed`` rad/s, ``accel`` rad/s²."""
         target = [float(x) for x in q]
         if len(target) != 6 or not np.all(np.isfinite(target)):
             raise RobotError(f"joint target {q!r} must be 6 finite angles in rad")
-        if self.envelope is not None:
-            e = self.envelope
-            e.check(target, "moveJ target")
-            if not (0 < speed <= e.max_speed and 0 < accel <= e.max_accel):
-                raise RobotError(f"speed {speed} rad/s / accel {accel} rad/s² exceed the "
-                                 f"envelope caps {e.max_speed} / {e.max_accel}",
-                                 "lower them in the config")
-            e.check(self.joint_state().q, "the robot's current position")
+        if self.envelope is None:
+            raise RobotError("refusing to move the UR without an envelope (joint box and "
+                             "speed / acceleration caps)", "pass envelope= (the commands take "
+                             "it from [envelope] in the config)")
         if not self._want_control:
             raise RobotError("this UR connection was opened without the control interface")
-        with self._lock:
-            self._ensure_connected()
+        e = self.envelope
+        e.check(target, "moveJ target")
+        speed, accel = float(speed), float(accel)
+        cap_v, cap_a = min(e.max_speed, UR_JOINT_SPEED_MAX), min(e.max_accel, UR_JOINT_ACCEL_MAX)
+        if not (0 < speed <= cap_v and 0 < accel <= cap_a):
+            raise RobotError(f"speed {speed} rad/s / accel {accel} rad/s² exceed the caps "
+                             f"{cap_v} / {cap_a} (envelope, and ur_rtde's own limits)",
+                             "lower them in the config")
+        self.check_ready()  # may reconnect; connecting never moves the arm
+        # moveJ is linear in joint space, so a box envelope holding both ends holds the path.
+        e.check(self.joint_state().q, "the robot's current position")
         with self._ctrl_lock:
             try:
-                ok = self._ctrl.moveJ(target, float(speed), float(accel))
-            except RuntimeError as exc:
+                ok = self._ctrl.moveJ(target, speed, accel)
+            except (RuntimeError, ValueError) as exc:
                 raise RobotError(f"moveJ failed: {exc}", _HINT_NET) from exc
         if not ok:
+            # ur_rtde returns False on a protective / emergency stop, a stopped control
+            # script, or its 300 s execution timeout; it does not raise.
             raise RobotError(f"moveJ to {np.round(target, 4).tolist()} was rejected or "
                              f"interrupted ({self._status()})",
                              "clear the protective/emergency stop on the teach pendant, make "
@@ -269,6 +365,11 @@ class URRobot:
             return f"status unavailable: {exc}"
 
     def stop(self) -> None:
-        """Decelerate and stop any moveJ (stopJ at 2 rad/s²)."""
-        if self._ctrl is not None:
+        """Decelerate and stop any moveJ: ``stopJ(a)`` with a = 2 rad/s² (leading axis)."""
+        if self._ctrl is None:
+            return
+        try:
             self._ctrl.stopJ(2.0)
+        except RuntimeError as exc:
+            raise RobotError(f"stopJ failed: {exc}", "stop the arm from the teach pendant "
+                             "(or its emergency stop)") from exc
