@@ -87,6 +87,20 @@ def test_numbers_are_computed_from_the_captures(runs):
     assert dist["ours_cm"]["mae"] == pytest.approx(mae)
     report = whole.report.read_text()
     assert fmt_rate(res["tpr"]) in report
+    # Per condition, from the per-capture kind / proximity arrays.
+    for kind, prox in cfg["true_positive"]["conditions"]:
+        mask = (arr["kind"] == kind) & np.isclose(arr["proximity_m"], prox / 100)
+        r = res["by_condition"][f"{kind} @ {prox:g} cm"]
+        assert (r["k"], r["n"]) == (int(det[mask].sum()), int(mask.sum())), (kind, prox)
+    # Self-detection FPR of every cell, from its per-pose detections on the shared rated poses.
+    sd = json.loads((whole.out / "results" / "self_detection.json").read_text())
+    sd_arr = np.load(whole.out / "results" / "self_detection.npz")
+    rated = sd_arr["in_range"]
+    assert sd["n_rated"] == int(rated.sum()) > 0
+    for row in sd["rows"]:
+        hits = sd_arr[f"detected_{row['interpolation']}_s{row['subsample']}"][rated]
+        assert (row["fpr"]["k"], row["fpr"]["n"]) == (int(hits.sum()), hits.size), row
+        assert fmt_rate(row["fpr"], 4) in report
 
 
 def test_another_seed_gives_other_captures(runs, tmp_path):
@@ -100,7 +114,7 @@ def test_another_seed_gives_other_captures(runs, tmp_path):
 
 
 def test_raising_t_moves_operating_point_the_right_way(runs):
-    _, whole, _, _ = runs
+    cfg, whole, _, _ = runs
     roc = whole.results["roc"]
     ts = [r["t"] for r in roc["over_t"]]
     assert ts == sorted(ts)
@@ -110,6 +124,21 @@ def test_raising_t_moves_operating_point_the_right_way(runs):
         vals = [r[key]["rate"] for r in roc["over_c"]]
         assert all(b <= a for a, b in zip(vals, vals[1:])), f"{key} over c: {vals}"
     assert all(roc["checks"].values())
+    # Not only "never the wrong way": over the configured range the points really move.
+    fpr_t = [r["fpr"]["rate"] for r in roc["over_t"]]
+    assert fpr_t[-1] > fpr_t[0], f"raising t did not raise the FPR: {fpr_t}"
+    fpr_c = [r["fpr"]["rate"] for r in roc["over_c"]]
+    tpr_c = [r["tpr"]["rate"] for r in roc["over_c"]]
+    assert fpr_c[-1] < fpr_c[0] and tpr_c[-1] < tpr_c[0], (fpr_c, tpr_c)
+    # The point at the configured (t, c) is the same detector on the same captures wherever it
+    # appears: on both sweeps and as the ablation's base row.
+    t0, c0 = cfg["method"]["t"], cfg["method"]["c"]
+    at_t = next(r for r in roc["over_t"] if r["t"] == t0)
+    at_c = next(r for r in roc["over_c"] if r["c"] == c0)
+    base = whole.results["ablation"]["rows"]["base"]
+    assert at_t["fpr"] == at_c["fpr"] == base["fpr"] and at_t["tpr"] == at_c["tpr"] == base["tpr"]
+    arr = np.load(whole.out / "results" / "roc.npz")["over_t"]
+    np.testing.assert_array_equal(arr, [[r["fpr"]["rate"], r["tpr"]["rate"]] for r in roc["over_t"]])
 
 
 def test_report_has_paper_numbers_beside_ours(runs):
@@ -149,3 +178,24 @@ def test_cli_refuses_to_overwrite_and_resumes(runs, tmp_path, capsys):
     assert main(["eval", "--config", str(toml), "--out", str(out), "--resume", "--quick",
                  "--no-progress"]) == 1
     assert "different configuration" in capsys.readouterr().err
+
+
+def test_ablation_and_ambient_move_the_way_the_physics_says(runs):
+    """Calibration undoes the power-cycle bias; preprocessing undoes a high ambient DC."""
+    _, whole, _, _ = runs
+    abl = whole.results["ablation"]["rows"]
+    assert abl["no_calibration"]["fpr"]["rate"] > abl["base"]["fpr"]["rate"]
+    amb = whole.results["ambient"]["rows"]
+    dc = [amb[name]["dc_counts"] for name in ("dim_led", "fluorescent", "halogen")]
+    assert dc == sorted(dc) and dc[2] > 5 * dc[0], dc  # 940 nm content: LED < fluorescent << halogen
+    halogen = amb["halogen"]
+    assert halogen["no_preprocessing"]["rate"] > halogen["base"]["rate"]
+
+
+def test_cli_reports_a_missing_config_and_writes_nothing(tmp_path, capsys):
+    out = tmp_path / "never"
+    assert main(["eval", "--config", str(tmp_path / "nope.toml"), "--out", str(out),
+                 "--no-progress"]) != 0
+    err = capsys.readouterr().err
+    assert "nope.toml" in err and "does not exist" in err
+    assert not out.exists()
