@@ -366,6 +366,16 @@ def run_sweep(plan: SweepPlan, robot: Robot, sensor: Sensor, store, clock: Clock
                                  f"settling (tolerance {s.position_tol})",
                                  "check for a protective stop or obstruction, then --resume")
             got = capture_frames(frames, s.n_frames, s.channel, settled, sync, boot)
+            # A protective / emergency stop or a push during the capture: discard this pose.
+            check_ready = getattr(robot, "check_ready", None)
+            if check_ready is not None:
+                check_ready()
+            drift = float(np.max(np.abs(np.asarray(robot.joint_state().q) - q_actual)))
+            if drift > s.position_tol:
+                raise RobotError(f"pose {i}: the robot moved {drift:.4f} rad while its frames "
+                                 f"were captured (tolerance {s.position_tol}); pose discarded",
+                                 "check for a protective stop, a collision or someone "
+                                 "jogging the arm, then --resume")
             store.add_pose(i, q, q_actual, got, clock.now())
             captured += 1
             bar.update(1)

@@ -37,6 +37,44 @@ class FailingRobot:
         self.inner.stop()
 
 
+class StoppedDuringCapture:
+    """A protective stop hits while pose number ``at`` is being captured (after its move)."""
+
+    def __init__(self, inner, at, how):
+        self.inner, self.at, self.how, self.n, self.stopped = inner, at, how, 0, False
+
+    def joint_state(self):
+        s = self.inner.joint_state()
+        if self.stopped and self.how == "pushed":
+            return type(s)(t=s.t, q=s.q + 0.05)  # the arm was shoved off its pose
+        return s
+
+    def move_to(self, q, speed, accel):
+        self.n += 1
+        self.inner.move_to(q, speed, accel)
+
+    def check_ready(self):
+        if self.n == self.at:
+            self.stopped = True
+            if self.how == "protective_stop":
+                raise RobotError("the UR is in PROTECTIVE STOP")
+
+    def stop(self):
+        self.inner.stop()
+
+
+@pytest.mark.parametrize("how", ["protective_stop", "pushed"])
+def test_stop_during_capture_discards_that_pose(tmp_path, how):
+    plan, b, store = setup(tmp_path)
+    robot = StoppedDuringCapture(b.robot, at=3, how=how)
+    with pytest.raises(RobotError, match="PROTECTIVE STOP" if how == "protective_stop"
+                       else "moved .* while its frames were captured"):
+        run_sweep(plan, robot, b.sensor, store, b.clock, progress=False)
+    assert store.completed() == set(plan.order[:2])  # the pose in progress is not stored
+    assert run_sweep(plan, b.robot, b.sensor, store, b.clock, progress=False) == 7
+    assert sorted(store.completed()) == list(range(9))
+
+
 class UnpluggedSensor:
     """The device disappears after ``after`` frames."""
 
