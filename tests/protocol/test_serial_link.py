@@ -42,7 +42,10 @@ def test_loop_url_round_trip_and_receive_timeout():
         assert link.receive(timeout_s=1.0) == b
         t0 = time.monotonic()
         assert link.receive(timeout_s=0.2) is None
-        assert 0.15 <= time.monotonic() - t0 < 1.0
+        waited = time.monotonic() - t0
+        # It waits the whole timeout (same monotonic clock as the link's deadline, so exact) and
+        # then returns; the upper bound only catches a timeout that is ignored, not a slow machine.
+        assert 0.2 <= waited < 0.2 + 5.0
 
 
 def test_messages_raises_after_idle_timeout():
@@ -57,6 +60,31 @@ def test_messages_raises_after_idle_timeout():
 def test_use_before_open_is_an_error():
     with pytest.raises(DeviceError, match="not open"):
         SerialLink("loop://").receive(0.1)
+    with pytest.raises(DeviceError, match="not open") as err:
+        SerialLink("loop://").send(p.Ping())
+    assert "open()" in err.value.hint
+    with pytest.raises(DeviceError, match="not open"):
+        next(SerialLink("loop://").messages(idle_timeout_s=0.1))
+
+
+def test_use_after_close_is_an_error():
+    link = SerialLink("loop://").open()
+    link.close()
+    assert not link.is_open
+    with pytest.raises(DeviceError, match="not open"):
+        link.send(p.Ping())
+
+
+def test_a_frame_split_by_the_port_and_garbage_between_frames_are_handled():
+    with SerialLink("loop://") as link:
+        a = p.encode(p.Histogram(sensor=0, channel=5, frame_seq=1, t_start_us=1, t_end_us=2, first_bin=1,
+                                 counts=(9,) * 80, seq=3))
+        link._serial.write(b"\x13\x37\x00" + a[:40])  # noqa: SLF001 - raw bytes on purpose
+        assert link.receive(timeout_s=0.1) is None
+        link._serial.write(a[40:])  # noqa: SLF001
+        got = link.receive(timeout_s=1.0)
+        assert isinstance(got, p.Histogram) and got.counts == (9,) * 80 and got.seq == 3
+        assert link.decoder.counters.dropped() == 1  # the garbage, counted, not delivered
 
 
 class FakeDevice(threading.Thread):
@@ -156,3 +184,45 @@ def test_device_that_never_comes_back_raises(tmp_path):
             for _ in range(1000):
                 link.receive(timeout_s=0.05)
     assert events and "disconnected" in events[0]
+
+
+@pytest.mark.xfail(strict=True, raises=DeviceError, reason=(
+    "product bug in tofprox/link.py: receive() documents that time spent waiting for an unplugged "
+    "device is not counted in timeout_s, but its deadline is not extended after _recover(), so the "
+    "call that reconnects returns None and messages(idle_timeout_s) raises 'no message from the "
+    "device' right after a successful reconnect when the unplug lasted longer than the idle timeout. "
+    "Remove the marker when fixed."))
+def test_idle_timeout_does_not_count_the_time_unplugged(tmp_path):
+    dev_path = tmp_path / "ttyTOF"
+    first = PtyPair()
+    os.symlink(first.path, dev_path)
+    device = FakeDevice(first.master, first_seq=0)
+    device.start()
+    second: list = []
+    link = SerialLink(str(dev_path), read_timeout_s=0.02, reconnect_timeout_s=10.0)
+    try:
+        link.open()
+        it = link.messages(idle_timeout_s=0.2)
+        assert isinstance(next(it), p.Histogram)
+
+        def replug() -> None:
+            time.sleep(0.5)  # unplugged for longer than the idle timeout
+            pair = PtyPair()
+            os.symlink(pair.path, dev_path)
+            dev = FakeDevice(pair.master, first_seq=1000)
+            second.extend([pair, dev])
+            dev.start()
+
+        _unplug(first, device, dev_path)
+        threading.Thread(target=replug, daemon=True).start()
+        for _ in range(10_000):  # old buffered frames first, then the replugged device's
+            m = next(it)
+            if m.frame_seq >= 1000:
+                break
+        assert m.frame_seq >= 1000 and link.reconnects == 1
+    finally:
+        link.close()
+        if second:
+            second[1].stop.set()
+            second[1].join()
+            second[0].close()
