@@ -26,6 +26,8 @@ from tofprox.method._validate import InvalidInputError, as_histograms, as_joint_
 
 __all__ = ["Segment", "Detection", "DetectionBatch", "Detector"]
 
+_FALSE = np.zeros(1, dtype=bool)
+
 
 class Segment(NamedTuple):
     """One detected object: a run of flagged bins (inclusive absolute bins) and its peak."""
@@ -215,9 +217,29 @@ class Detector:
         var = np.maximum(w @ self._V[vertices], self.variance_floor)
         d = t - mu
         p = np.exp(-(d * d) / (2.0 * var))
-        if not (p < self.params.t).any():
+        flags = p < self.params.t
+        if not flags.any():
             return Detection(None, (), p, self._first, False)
-        return self._segments(x[None, :], t[None, :], p[None, :], np.ones(1, dtype=bool))[0]
+        return Detection(*self._segments_one(x, t, flags), p, self._first, False)
+
+    def _segments_one(self, x: np.ndarray, t: np.ndarray, flags: np.ndarray) -> tuple[float | None, tuple]:
+        """``(closest distance, segments nearest first)`` of one frame (same rules as the batch)."""
+        edges = np.flatnonzero(np.diff(np.concatenate((_FALSE, flags, _FALSE)).view(np.int8))).tolist()
+        found = [(s, e) for s, e in zip(edges[0::2], edges[1::2]) if e - s >= self.params.c]
+        if not found:
+            return None, ()
+        peaks = [int(t[s:e].argmax()) + s for s, e in found]
+        w_off = self._cols.start or 0
+        if self.params.subbin_peak == "none":
+            pos = [float(pc + self._first) for pc in peaks]
+        else:
+            w_cols = np.array(peaks) + w_off
+            pos = (subbin_peaks(x[None, :], np.zeros(len(peaks), dtype=np.intp), w_cols,
+                                self.params.subbin_peak) - w_off + self._first).tolist()
+        to_m = self.params.bin_to_distance.distance_m
+        segs = sorted((Segment(s + self._first, e - 1 + self._first, pc + self._first, float(to_m(ps)), ps)
+                       for (s, e), pc, ps in zip(found, peaks, pos)), key=lambda seg: seg.distance_m)
+        return segs[0].distance_m, tuple(segs)
 
     def _detect_batch(self, H: np.ndarray, Q: np.ndarray) -> DetectionBatch:
         X = self._process(H)
