@@ -112,3 +112,36 @@ def test_live_plot_needs_a_display(monkeypatch):
     matplotlib.use("Agg")
     with pytest.raises(ConfigError, match="needs a display"):
         LivePlot(None, None)
+
+
+@pytest.mark.parametrize("command", ["live", "calibrate"])
+def test_commands_pass_the_configured_connect_timeout(tmp_path, monkeypatch, command):
+    """[robot].connect_timeout_s reaches the UR backend (it bounds every connect attempt)."""
+    import argparse
+    import importlib
+
+    import tofprox.backends
+    from tofprox.method import ReferenceModel
+
+    seen = {}
+
+    class Stop(Exception):
+        pass
+
+    def fake_open_backends(robot, sensor, **kw):
+        seen.update(kw)
+        raise Stop
+
+    monkeypatch.setattr(tofprox.backends, "open_backends", fake_open_backends)
+    monkeypatch.setattr(ReferenceModel, "load", staticmethod(lambda path: object()))
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('[robot]\nspec = "ur:10.0.0.2"\nconnect_timeout_s = 1.5\n'
+                   '[sensor]\nspec = "/dev/null"\n[live]\nmodel = "m.npz"\n'
+                   '[envelope]\nmin_deg = [-1,-1,-1,-1,-1,-1]\nmax_deg = [1,1,1,1,1,1]\n')
+    mod = importlib.import_module(f"tofprox.commands.{command}")
+    args = argparse.Namespace(config=cfg, model=None, robot=None, sensor=None, calibration=None,
+                              n_frames=None, seed=None, out=None, record=None, plot=False,
+                              max_frames=None)
+    with pytest.raises(Stop):
+        mod.run(args)
+    assert seen["connect_timeout_s"] == 1.5

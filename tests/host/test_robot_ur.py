@@ -298,7 +298,7 @@ def test_call_with_deadline_wraps_errors():
         call_with_deadline(lambda: (_ for _ in ()).throw(RuntimeError("boom")), 1.0, "x")
 
 
-def _server(answer: bool):
+def _server(answer: bool, preamble: bytes = b""):
     srv = socket.socket()
     srv.bind(("127.0.0.1", 0))
     srv.listen(4)
@@ -314,7 +314,7 @@ def _server(answer: bool):
             if answer:
                 data = c.recv(16)
                 assert struct.unpack(">HBH", data[:5]) == (5, 86, 2)
-                c.sendall(struct.pack(">HBB", 4, 86, 1))
+                c.sendall(preamble + struct.pack(">HBB", 4, 86, 1))
 
     threading.Thread(target=run, daemon=True).start()
     return srv, conns
@@ -336,6 +336,27 @@ def test_probe_rtde_against_fake_servers():
     free.close()
     with pytest.raises(RobotError, match="cannot reach"):
         probe_rtde("127.0.0.1", port, 0.5)
+
+
+def test_probe_skips_other_packages_and_rejects_non_rtde():
+    text = b"hello"
+    msg = struct.pack(">HB", 3 + 1 + len(text) + 1, 77) + bytes([len(text)]) + text + b"\x01"
+    srv, _ = _server(answer=True, preamble=msg)  # a TEXT_MESSAGE before the reply
+    probe_rtde("127.0.0.1", srv.getsockname()[1], 2.0)
+    srv.close()
+    junk = socket.socket()
+    junk.bind(("127.0.0.1", 0))
+    junk.listen(1)
+
+    def http():
+        c, _ = junk.accept()
+        c.recv(16)
+        c.sendall(b"\x00\x01HTTP/1.1 400")  # size 1 < header: not RTDE
+
+    threading.Thread(target=http, daemon=True).start()
+    with pytest.raises(RobotError, match="invalid RTDE package"):
+        probe_rtde("127.0.0.1", junk.getsockname()[1], 2.0)
+    junk.close()
 
 
 def test_real_ur_rtde_against_silent_controller_does_not_hang():

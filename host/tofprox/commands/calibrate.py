@@ -113,7 +113,8 @@ def run(args: argparse.Namespace) -> int:
     channel = model_channel(model, s)
     with open_backends(s.get("robot.spec", flag="robot", required=True),
                        s.get("sensor.spec", flag="sensor", required=True), envelope=envelope,
-                       **sim_options(s)) as b:
+                       **sim_options(s),
+                       connect_timeout_s=float(s.get("robot.connect_timeout_s", 5.0))) as b:
         cfg = model_sensor_config(model, s)
         b.sensor.configure(cfg)
         calib = calibrate_with(model, b.robot, b.sensor, b.clock,

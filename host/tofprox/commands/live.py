@@ -69,8 +69,8 @@ def run(args: argparse.Namespace) -> int:
     robot_spec = s.get("robot.spec", flag="robot", required=True)
     sensor_spec = s.get("sensor.spec", flag="sensor", required=True)
     explicit = s.get("live.calibration", flag="calibration")
-    with open_backends(robot_spec, sensor_spec, **sim_options(s),
-                       control=False) as b:
+    with open_backends(robot_spec, sensor_spec, **sim_options(s), control=False,
+                       connect_timeout_s=float(s.get("robot.connect_timeout_s", 5.0))) as b:
         info = b.sensor.hello()
         calib = find_calibration(model_path, info.boot_counter, explicit)
         cfg = model_sensor_config(model, s)

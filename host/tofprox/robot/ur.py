@@ -67,8 +67,11 @@ def probe_port(host: str, port: int, timeout_s: float) -> None:
 def probe_rtde(host: str, port: int = RTDE_PORT, timeout_s: float = 5.0) -> None:
     """Check that an RTDE server answers: send REQUEST_PROTOCOL_VERSION (v2), await the reply.
 
-    RTDE packages are ``uint16 size (big endian, incl. header), uint8 type, payload``. Raises
-    :class:`RobotError` if the port refuses, or accepts but does not answer in ``timeout_s``.
+    RTDE packages are ``uint16 size (big endian, incl. the 3-byte header), uint8 type,
+    payload``; the request carries ``uint16 version``, the reply ``uint8 accepted``. Packages
+    of other types arriving first (e.g. TEXT_MESSAGE 'M') are skipped, as UR's own client
+    does. Raises :class:`RobotError` if the port refuses, or accepts but does not answer in
+    ``timeout_s``, or answers with something that is not RTDE.
     """
     deadline = time.monotonic() + timeout_s
     try:
@@ -79,14 +82,26 @@ def probe_rtde(host: str, port: int = RTDE_PORT, timeout_s: float = 5.0) -> None
     with sock:
         try:
             sock.sendall(struct.pack(">HBH", 5, _RTDE_REQUEST_PROTOCOL_VERSION, 2))
-            reply = b""
-            while len(reply) < 3:
+            buf = b""
+            while True:
+                while len(buf) >= 3:
+                    size, kind = struct.unpack(">HB", buf[:3])
+                    if size < 3:
+                        raise RobotError(f"{host}:{port} sent an invalid RTDE package (size "
+                                         f"{size})", "check that the address is a UR controller")
+                    if kind == _RTDE_REQUEST_PROTOCOL_VERSION:
+                        return
+                    if len(buf) < size:
+                        break
+                    buf = buf[size:]  # another package type: skip it whole
                 sock.settimeout(max(0.01, deadline - time.monotonic()))
-                chunk = sock.recv(64)
+                chunk = sock.recv(256)
                 if not chunk:
                     raise RobotError(f"{host}:{port} closed the connection during the RTDE "
                                      "handshake", _HINT_NET)
-                reply += chunk
+                buf += chunk
+                if time.monotonic() > deadline:
+                    raise socket.timeout("deadline")
         except socket.timeout as exc:
             raise RobotError(f"{host}:{port} accepted the connection but did not answer the "
                              f"RTDE handshake within {timeout_s:.1f} s",
@@ -95,11 +110,6 @@ def probe_rtde(host: str, port: int = RTDE_PORT, timeout_s: float = 5.0) -> None
         except OSError as exc:
             raise RobotError(f"RTDE handshake with {host}:{port} failed ({exc})",
                              _HINT_NET) from exc
-    size, kind = struct.unpack(">HB", reply[:3])
-    if kind != _RTDE_REQUEST_PROTOCOL_VERSION:
-        raise RobotError(f"{host}:{port} answered the RTDE handshake with package type {kind} "
-                         f"(size {size}), expected {_RTDE_REQUEST_PROTOCOL_VERSION}",
-                         "check that the address is a UR controller")
 
 
 def call_with_deadline(fn: Callable[[], Any], timeout_s: float, what: str) -> Any:
