@@ -86,10 +86,12 @@ def test_frames_follow_config_and_timing(rig):
 
 def test_invalid_config_is_refused_with_a_fix(rig):
     sensor = rig[3]
-    with pytest.raises(ConfigError, match="bin range"):
+    with pytest.raises(ConfigError, match="bin range") as err:
         sensor.configure(SensorConfig(first_bin=10, last_bin=5))
-    with pytest.raises(ConfigError, match="short-range"):
+    assert "first_bin ≤ last_bin" in err.value.hint  # the fix, not only the problem
+    with pytest.raises(ConfigError, match="short-range") as err:
         sensor.configure(SensorConfig(short_range=False))
+    assert "short_range = true" in err.value.hint
 
 
 def test_power_cycle_changes_boot_counter_and_state(rig):
@@ -126,3 +128,25 @@ def test_same_seed_same_frames():
 
     np.testing.assert_array_equal(run(7), run(7))
     assert not np.array_equal(run(7), run(8))
+
+
+@pytest.mark.parametrize("change, words", [
+    ({"last_bin": 128}, "bin range 1..128"),
+    ({"first_bin": -1}, "bin range -1..80"),
+    ({"channel_mask": 0}, "selects no valid channel"),
+    ({"channel_mask": 1 << 10}, "selects no valid channel"),
+    ({"kilo_iterations": 0}, "kilo_iterations 0 outside 1..65535"),
+    ({"kilo_iterations": 65536}, "kilo_iterations 65536 outside"),
+    ({"spad_map": 2}, "SPAD map 2 is not simulated"),
+    ({"period_ms": -1}, "period_ms must be ≥ 0"),
+])
+def test_out_of_range_config_is_refused_and_the_old_one_kept(rig, change, words):
+    import dataclasses
+
+    sensor = rig[3]
+    good = SensorConfig(kilo_iterations=550)
+    sensor.configure(good)
+    with pytest.raises(ConfigError, match=words):
+        sensor.configure(dataclasses.replace(good, **change))
+    assert sensor.config == good  # a refused configuration changes nothing
+    assert sensor.frame_time_s < 0.1

@@ -60,8 +60,21 @@ def test_ground_truth_is_the_closest_point_of_the_object():
     assert truth == pytest.approx(np.linalg.norm(centre[:3, 3] - sensor) - 0.03, abs=1e-9)
     _, far = place_on_link(box((0.05, 0.05, 0.05)), 0.2, 0.06, mount=mount)
     assert far > 0.2
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="distance > 0 and proximity ≥ 0"):
         place_on_link(finger(), -0.1, 0.0)
+    with pytest.raises(ValueError, match="distance > 0 and proximity ≥ 0"):
+        place_on_link(finger(), 0.1, -0.01)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "product bug in tofprox/sim/objects.py place_on_link: the check `distance <= 0 or proximity < 0` "
+    "is False for NaN, so NaN (and inf) are accepted and give a NaN pose and an inf ground truth "
+    "instead of a ValueError. Remove the marker when fixed."))
+@pytest.mark.parametrize("distance, proximity", [(float("nan"), 0.0), (0.1, float("nan")),
+                                                 (float("inf"), 0.0)])
+def test_non_finite_placement_is_refused(distance, proximity):
+    with pytest.raises(ValueError):
+        place_on_link(finger(), distance, proximity)
 
 
 def test_random_placements_follow_the_paper_protocol():
