@@ -38,3 +38,33 @@ def test_resume_refuses_results_of_other_code(tmp_path):
     with pytest.raises(ConfigError, match="other simulator/method/evaluation code"):
         OutputStore(tmp_path, "d", {}, "full", resume=True, code="bbbb")
     OutputStore(tmp_path, "d", {}, "full", resume=True, code="aaaa")
+
+
+def test_damaged_manifest_is_refused_with_a_fix(tmp_path):
+    (tmp_path / "manifest.json").write_text('{"digest": "ab')
+    with pytest.raises(ConfigError, match="manifest.json is damaged") as err:
+        OutputStore(tmp_path, "d", {}, "full", resume=True)
+    assert "another --out" in err.value.hint
+
+
+def test_an_interrupted_write_keeps_the_old_file_and_leaves_no_temp(tmp_path):
+    from tofprox.evaluate.store import atomic_write_bytes
+
+    target = tmp_path / "results" / "roc.json"
+    atomic_write_bytes(target, lambda f: f.write(b"old"))
+
+    def killed(f):
+        f.write(b"half a new fi")
+        raise KeyboardInterrupt  # the user pressed Ctrl-C mid-write
+
+    with pytest.raises(KeyboardInterrupt):
+        atomic_write_bytes(target, killed)
+    assert target.read_bytes() == b"old"
+    assert sorted(p.name for p in target.parent.iterdir()) == ["roc.json"]
+
+
+def test_a_result_without_its_arrays_is_not_finished(tmp_path):
+    s = OutputStore(tmp_path, "d", {}, "full", resume=False)
+    s.save_result("fov", {"n": 1}, {"a": np.zeros(2)})
+    s.result_path("fov", ".npz").unlink()
+    assert not s.has_result("fov")  # a resume recomputes it rather than reporting half of it
