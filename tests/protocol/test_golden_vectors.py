@@ -74,3 +74,78 @@ def test_cobs_vector(vector):
     raw = bytes.fromhex(vector["raw_hex"])
     assert cobs.encode(raw).hex() == vector["encoded_hex"]
     assert cobs.decode(bytes.fromhex(vector["encoded_hex"])) == raw
+
+
+# -- the vectors read back by hand from the spec, without the generated codec ----------------
+# The vectors are produced by the Python encoder, so comparing that encoder with them only catches
+# regressions. These checks decode every vector with cobs + zlib + the spec's field list alone, so
+# a layout mistake shared by the generator and its vectors is caught too.
+import struct  # noqa: E402
+import zlib  # noqa: E402
+
+import yaml  # noqa: E402
+
+from protocol_support import ROOT  # noqa: E402
+
+SPEC = yaml.safe_load((ROOT / "protocol" / "spec.yaml").read_text(encoding="utf-8"))
+_SIZE = {"u8": 1, "i8": 1, "u16": 2, "i16": 2, "u24": 3, "u32": 4, "i32": 4, "f32": 4, "char": 1}
+
+
+def _read(buf: bytes, at: int, typ: str):
+    n = _SIZE[typ]
+    raw = buf[at:at + n]
+    assert len(raw) == n, "payload ends inside a field"
+    if typ == "f32":
+        return struct.unpack("<f", raw)[0], at + n
+    return int.from_bytes(raw, "little", signed=typ.startswith("i")), at + n
+
+
+def _decode_by_spec(spec_msg: dict, payload: bytes) -> dict:
+    enums = {e["name"]: {v["value"]: v["name"] for v in e["values"]} for e in SPEC["enums"]}
+    out: dict = {}
+    at = 0
+    for f in spec_msg["fields"]:
+        n = f.get("length") or (out[f["count_field"]] if "count_field" in f else None)
+        if f["type"] == "char":
+            raw = payload[at:at + n]
+            assert len(raw) == n
+            at += n
+            value = raw.rstrip(b"\0").decode("ascii") if "length" in f else raw.decode("ascii")
+        elif n is not None:
+            if "max_length" in f:
+                assert n <= f["max_length"], f"{f['name']}: {n} > max_length {f['max_length']}"
+            value = []
+            for _ in range(n):
+                v, at = _read(payload, at, f["type"])
+                value.append(v)
+        else:
+            value, at = _read(payload, at, f["type"])
+            if "enum" in f:
+                value = enums[f["enum"]][value]
+        out[f["name"]] = value
+    assert at == len(payload), f"{len(payload) - at} bytes left after the last field"
+    return out
+
+
+def test_zlib_crc32_is_the_specs_crc():
+    assert SPEC["crc"]["algorithm"] == "CRC-32/ISO-HDLC"
+    assert zlib.crc32(b"123456789") == SPEC["crc"]["check"]
+
+
+@pytest.mark.parametrize("vector", VECTORS["messages"], ids=lambda v: v["name"])
+def test_vector_decodes_by_hand_from_the_spec(vector):
+    spec_msg = next(m for m in SPEC["messages"] if m["name"].upper() == vector["message"])
+    frame = bytes.fromhex(vector["frame_hex"])
+    assert frame[-1] == 0 and 0 not in frame[:-1]
+    raw = cobs.decode(frame[:-1])
+    assert raw[0] == spec_msg["id"] and raw[1] == vector["seq"]
+    assert int.from_bytes(raw[-4:], "little") == zlib.crc32(raw[:-4])
+    payload = raw[2:-4]
+    assert payload.hex() == vector["payload_hex"]
+    size = spec_msg["size"]
+    assert size["fixed"] <= len(payload) <= size["max"]
+    fields = _decode_by_spec(spec_msg, payload)
+    counts = {f["count_field"]: f["name"] for f in spec_msg["fields"] if "count_field" in f}
+    for count, array in counts.items():
+        assert fields.pop(count) == len(fields[array])
+    assert fields == vector["fields"]
