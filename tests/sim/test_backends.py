@@ -150,3 +150,32 @@ def test_out_of_range_config_is_refused_and_the_old_one_kept(rig, change, words)
         sensor.configure(dataclasses.replace(good, **change))
     assert sensor.config == good  # a refused configuration changes nothing
     assert sensor.frame_time_s < 0.1
+
+
+def test_nothing_sleeps_for_real(rig, monkeypatch):
+    """Moves and frames advance the SimClock only (checked without any wall-clock threshold)."""
+    import time
+
+    def no_sleep(seconds):
+        raise AssertionError(f"time.sleep({seconds}) called in the simulator")
+
+    monkeypatch.setattr(time, "sleep", no_sleep)
+    clock, world, robot, sensor = rig
+    robot.move_to(HOME_Q + np.array([0, 0, 0, 0.5, 0, 0]), speed=0.5, accel=1.0)
+    it = sensor.frames()
+    frames = [next(it) for _ in range(3)]
+    assert frames[-1].host_time_s == pytest.approx(clock.now())
+    clock.sleep(2.0)
+
+
+def test_same_seed_same_power_ups():
+    def run(seed):
+        clock, world = SimClock(), SimWorld()
+        s = SimSensor(world, clock, seed=seed)
+        s.power_cycle()
+        return s.power, next(s.frames()).counts
+
+    (pa, ca), (pb, cb) = run(5), run(5)
+    assert pa == pb
+    np.testing.assert_array_equal(ca, cb)
+    assert run(6)[0] != pa

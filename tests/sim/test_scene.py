@@ -141,3 +141,9 @@ def test_render_captures_for_evaluations(scene):
     # The strip dominates its zone, so the chip reports it at 8 cm.
     assert np.min(np.abs(out["onchip_mm"][0] - 80)) < 15
     np.testing.assert_allclose(out["mean"][-1], scene.render_mean(q[-1:], objects=[], ambient="fluorescent")[0, 0])
+    # Deterministic given the seed (issue 4), and the seed matters.
+    again = scene.render_captures(q, placed, 3, np.random.default_rng(0), ambient="fluorescent")
+    for key in ("counts", "onchip_mm", "onchip_confidence"):
+        np.testing.assert_array_equal(out[key], again[key], err_msg=key)
+    other = scene.render_captures(q, placed, 3, np.random.default_rng(1), ambient="fluorescent")
+    assert not np.array_equal(out["counts"], other["counts"])
