@@ -34,6 +34,8 @@ class FakeArm:
         self.moves = []
         self.events = []  # constructor / disconnect order
         self.stop_during_move = False  # a protective stop hits while moving
+        self.stall = False  # an accepted move never arrives
+        self.asynchronous = []
 
 
 class FakeReceive:
@@ -43,6 +45,9 @@ class FakeReceive:
 
     def getActualQ(self):
         return list(self.arm.q)
+
+    def getActualQd(self):
+        return [0.0] * 6
 
     def getTimestamp(self):
         return self.arm.ts
@@ -81,10 +86,13 @@ class FakeControl:
         if self.arm.protective_stop or not self.arm.program_running:
             return False
         self.arm.moves.append((list(q), speed, acceleration))
-        if self.arm.stop_during_move:
-            self.arm.q = [a + 0.5 * (b - a) for a, b in zip(self.arm.q, q)]  # stopped halfway
+        self.arm.asynchronous.append(asynchronous)
+        if self.arm.stop_during_move:  # accepted, then stopped halfway
+            self.arm.q = [a + 0.5 * (b - a) for a, b in zip(self.arm.q, q)]
             self.arm.protective_stop, self.arm.program_running = True, False
-            return False
+            return True
+        if self.arm.stall:  # accepted, never arrives (until stopJ)
+            return True
         self.arm.q = list(q)
         return True
 
@@ -126,6 +134,7 @@ def test_move_and_joint_state_through_ur_rtde_calls():
     target = [0.1, -1.4, 0.2, -1.0, 0.5, 0.3]
     robot.move_to(target, 0.5, 0.4)
     assert arm.moves == [(target, 0.5, 0.4)]
+    assert arm.asynchronous == [True]  # sent async, awaited by polling (so it can be stopped)
     s1 = robot.joint_state()
     s2 = robot.joint_state()
     np.testing.assert_allclose(s1.q, target)
@@ -177,11 +186,53 @@ def test_protective_stop_during_movej_returns_false_and_is_reported():
     arm = FakeArm()
     robot, _ = make(arm)
     arm.stop_during_move = True
-    with pytest.raises(RobotError, match="rejected or interrupted.*PROTECTIVE STOP"):
+    with pytest.raises(RobotError, match="interrupted.*PROTECTIVE STOP"):
         robot.move_to([0.0, -1.5, 0.0, -1.5, 0.0, 0.4], 0.5, 0.5)
     with pytest.raises(RobotError, match="PROTECTIVE STOP"):  # and nothing moves after it
         robot.move_to([0.0, -1.5, 0.0, -1.5, 0.0, 0.0], 0.5, 0.5)
-    assert len(arm.moves) == 1
+    assert [m for m in arm.moves if m[0] != "stop"] == [([0.0, -1.5, 0.0, -1.5, 0.0, 0.4],
+                                                           0.5, 0.5)]
+
+
+def test_ctrl_c_while_moving_stops_the_arm():
+    arm = FakeArm()
+    robot, _ = make(arm)
+    arm.stall = True
+    polls = {"n": 0}
+    real = FakeReceive.getActualQd
+
+    def sigint_on_third_poll(self):
+        polls["n"] += 1
+        if polls["n"] == 3:
+            raise KeyboardInterrupt
+        return real(self)
+
+    FakeReceive.getActualQd = sigint_on_third_poll
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            robot.move_to([0.0, -1.5, 0.0, -1.5, 0.0, 0.4], 0.5, 0.5)
+    finally:
+        FakeReceive.getActualQd = real
+    assert arm.moves[-1] == ("stop", 2.0)
+
+
+def test_move_that_never_arrives_times_out_and_stops(monkeypatch):
+    import tofprox.robot.ur as ur
+
+    arm = FakeArm()
+    robot, _ = make(arm)
+    arm.stall = True
+    clock = {"t": 1000.0}
+
+    def fake_monotonic():
+        clock["t"] += 1.0  # every poll costs a simulated second
+        return clock["t"]
+
+    monkeypatch.setattr(ur.time, "monotonic", fake_monotonic)
+    monkeypatch.setattr(ur.time, "sleep", lambda s: None)
+    with pytest.raises(RobotError, match=r"did not arrive within \d+ s"):
+        robot.move_to([0.0, -1.5, 0.0, -1.5, 0.0, 0.2], 0.5, 0.5)
+    assert arm.moves[-1] == ("stop", 2.0)
 
 
 def test_caps_include_ur_rtde_limits_and_motion_needs_an_envelope():
@@ -203,7 +254,7 @@ def test_movej_value_error_is_a_robot_error():
     arm = FakeArm()
     robot, _ = make(arm)
 
-    def range_error(q, speed, accel):
+    def range_error(q, speed, accel, asynchronous=False):
         raise ValueError("The value is not within [0;3.14]")
 
     robot._ctrl.moveJ = range_error
@@ -389,7 +440,7 @@ def test_connection_lost_during_movej_is_a_clear_error_and_reconnects_next_call(
     arm = FakeArm()
     robot, counts = make(arm)
 
-    def lost(q, speed, accel):
+    def lost(q, speed, accel, asynchronous=False):
         arm.connected = False
         raise RuntimeError("RTDE control script is not running!")
 

@@ -44,6 +44,12 @@ _RTDE_REQUEST_PROTOCOL_VERSION = 86
 #: rtde_control_interface.h): beyond them moveJ throws (std::range_error → ValueError).
 UR_JOINT_SPEED_MAX = 3.14  # rad/s
 UR_JOINT_ACCEL_MAX = 40.0  # rad/s²
+#: A move has arrived when every joint is this close to its target (rad) ...
+_REACHED_TOL_RAD = 2e-3
+#: ... and slower than this (rad/s).
+_AT_REST_RAD_S = 0.01
+#: Poll period while waiting for a move, s (one 125 Hz RTDE sample).
+_POLL_S = 0.008
 #: ``getRobotMode()`` value ROBOT_MODE_RUNNING (power on, brakes released).
 _ROBOT_MODE_RUNNING = 7
 _ROBOT_MODES = {-1: "no controller", 0: "disconnected", 1: "confirm safety", 2: "booting",
@@ -195,7 +201,7 @@ class URRobot:
         self._last_ts: float | None = None
         self._last_state: JointState | None = None
         self._lock = threading.Lock()  # receive side and (re)connection
-        self._ctrl_lock = threading.Lock()  # a blocking moveJ must not stall joint_state()
+        self._ctrl_lock = threading.Lock()  # one motion at a time; joint_state() stays free
         self.connect()
 
     # -- connection ------------------------------------------------------------------------
@@ -329,7 +335,14 @@ class URRobot:
                          "the receive interface is misbehaving; reconnect and retry")
 
     def move_to(self, q: Sequence[float], speed: float, accel: float) -> None:
-        """Guarded, blocking moveJ to ``q`` (rad) at ``speed`` rad/s, ``accel`` rad/s²."""
+        """Guarded moveJ to ``q`` (rad) at ``speed`` rad/s, ``accel`` rad/s²; returns on arrival.
+
+        Everything is checked before the command is sent: target and current position inside
+        the envelope, speed / accel under the caps, robot ready (:meth:`check_ready`). The
+        move is sent asynchronously and awaited here, so a Ctrl-C, a timeout or a lost
+        connection ends in ``stopJ``; a protective / emergency stop raises
+        :class:`RobotError`.
+        """
         target = [float(x) for x in q]
         if len(target) != 6 or not np.all(np.isfinite(target)):
             raise RobotError(f"joint target {q!r} must be 6 finite angles in rad")
@@ -349,19 +362,64 @@ class URRobot:
                              "lower them in the config")
         self.check_ready()  # may reconnect; connecting never moves the arm
         # moveJ is linear in joint space, so a box envelope holding both ends holds the path.
-        e.check(self.joint_state().q, "the robot's current position")
+        start_q = self.joint_state().q
+        e.check(start_q, "the robot's current position")
         with self._ctrl_lock:
             try:
-                ok = self._ctrl.moveJ(target, speed, accel)
+                # Asynchronous: a blocking moveJ cannot be interrupted (Ctrl-C waits for the
+                # C++ call, and ur_rtde's script runs a blocking movej inline, so stopJ is
+                # not even read until it ends). We wait here instead, where we can stopJ.
+                ok = self._ctrl.moveJ(target, speed, accel, True)
             except (RuntimeError, ValueError) as exc:
                 raise RobotError(f"moveJ failed: {exc}", _HINT_NET) from exc
-        if not ok:
-            # ur_rtde returns False on a protective / emergency stop, a stopped control
-            # script, or its 300 s execution timeout; it does not raise.
-            raise RobotError(f"moveJ to {np.round(target, 4).tolist()} was rejected or "
-                             f"interrupted ({self._status()})",
-                             "clear the protective/emergency stop on the teach pendant, make "
-                             "sure the robot is in Remote Control mode, then --resume")
+            if not ok:
+                # ur_rtde returns False on a protective / emergency stop or a stopped
+                # control script; it does not raise.
+                raise RobotError(f"moveJ to {np.round(target, 4).tolist()} was rejected "
+                                 f"({self._status()})",
+                                 "clear the protective/emergency stop on the teach pendant, "
+                                 "make sure the robot is in Remote Control mode, then --resume")
+            try:
+                self._wait_until_reached(np.asarray(target), start_q, speed, accel)
+            except BaseException as exc:
+                try:
+                    self.stop()  # Ctrl-C, timeout or lost connection: do not let the arm coast
+                except RobotError as stop_exc:
+                    exc.add_note(f"and stopping the arm failed too: {stop_exc.message}")
+                raise
+
+    def _wait_until_reached(self, target: np.ndarray, start_q: np.ndarray, speed: float,
+                            accel: float) -> None:
+        """Poll RTDE receive until the arm rests at ``target``; raise on a stop or timeout."""
+        from tofprox.sweep import move_time
+
+        expected = move_time(float(np.max(np.abs(target - start_q))), speed, accel)
+        limit_s = 1.5 * expected + 5.0
+        deadline = time.monotonic() + limit_s
+        while True:
+            with self._lock:
+                r = self._recv
+                try:
+                    stopped = bool(r.isProtectiveStopped()) or bool(r.isEmergencyStopped())
+                    q = np.asarray(r.getActualQ(), dtype=np.float64)
+                    qd = np.asarray(r.getActualQd(), dtype=np.float64)
+                except RuntimeError as exc:
+                    raise RobotError(f"lost the UR at {self.host} during a move: {exc}",
+                                     _HINT_NET) from exc
+            if stopped:
+                raise RobotError(f"moveJ to {np.round(target, 4).tolist()} was interrupted "
+                                 f"({self._status()})",
+                                 "clear the protective/emergency stop on the teach pendant, "
+                                 "make sure the robot is in Remote Control mode, then --resume")
+            if (float(np.max(np.abs(q - target))) <= _REACHED_TOL_RAD
+                    and float(np.max(np.abs(qd))) <= _AT_REST_RAD_S):
+                return
+            if time.monotonic() > deadline:
+                raise RobotError(f"moveJ to {np.round(target, 4).tolist()} did not arrive "
+                                 f"within {limit_s:.0f} s (now {np.round(q, 4).tolist()}); the arm was stopped",
+                                 "check the pendant for a paused program or reduced mode, "
+                                 "then --resume")
+            time.sleep(_POLL_S)
 
     def _status(self) -> str:
         try:
