@@ -12,6 +12,7 @@ Emulator::Emulator(const Options& options) : opt_(options), ram_(0x10000, 0) {}
 
 void Emulator::powerOn() {
   powered_ = true;
+  app_hung_ = false;
   mode_ = Mode::kBootloader;
   enable_ = enable_prev_ = 0x00;  // asleep until the host sets pon
   enable_stale_ = false;
@@ -152,6 +153,7 @@ uint8_t Emulator::readReg(uint8_t reg) {
       case 0x08: case 0x09: case 0x0A: {
         const uint8_t k = static_cast<uint8_t>(reg - 0x08);
         if (now_us_ < bl_busy_until_ || remap_pending_) return frame_[k];  // still our bytes
+        if (k > 0 && opt_.bl_status_byte_only) return frame_[k];
         const uint8_t st[3] = {bl_status_, 0x00, static_cast<uint8_t>(~bl_status_)};
         return st[k];
       }
@@ -214,7 +216,9 @@ void Emulator::writeEnable(uint8_t value) {
   const uint8_t sel = value & 0x30;
   if (value & 0x80) {  // cpu_reset: restart into the bootloader (RAM kept, app not running)
     mode_ = Mode::kBootloader;
+    app_hung_ = false;
     measuring_ = false;
+    waiting_publish_ = record_pending_ = false;  // a published, unread record is gone too
     remap_pending_ = false;
     enable_ = static_cast<uint8_t>(value & 0x01);
     cpu_ready_pending_ = (value & 0x01) != 0;
@@ -287,7 +291,7 @@ void Emulator::blExecute() {
   }
   switch (cmd) {
     case 0x14:  // DOWNLOAD_INIT
-      if (size != 1) break;
+      if (size != 1 || opt_.download_init_refused) break;
       blSetStatus(0x00);
       return;
     case 0x43:  // ADDR_RAM
@@ -353,7 +357,7 @@ void Emulator::tick() {
       startMeasurement();  // the next measurement starts after the result was read
     } else {
       waiting_publish_ = true;
-      next_publish_at_ = now_us_ + opt_.packet_gap_us;
+      next_publish_at_ = now_us_ + opt_.packet_gap_us + (packet_index_ >= 30 ? opt_.result_delay_us : 0);
     }
   }
   if (waiting_publish_ && now_us_ >= next_publish_at_) {

@@ -45,6 +45,16 @@ struct Options {
   /// powerup_select at 0 (the driver must still accept APPID 0x03).
   uint8_t enable_after_remap = 0x61;
   bool stale_enable_read = true;       ///< first ENABLE read after a write returns the old value
+  /// Bootloader status answer: false = `status 00 ~status` in 0x08-0x0A (AN §3.2); true = only
+  /// 0x08 gets the status and 0x09/0x0A keep the frame bytes (what the UW driver's check, status
+  /// byte only, would also accept). UNCERTAIN which the chip does; the driver must cope with both.
+  bool bl_status_byte_only = false;
+  /// DOWNLOAD_INIT answered with status 0x03 (a non-secure part that does not know it; the ams
+  /// Arduino and Python drivers never send it). The download must still work.
+  bool download_init_refused = false;
+  /// Extra delay between releasing the last histogram packet and publishing the result, µs
+  /// (result processing time: not documented).
+  uint32_t result_delay_us = 0;
   bool require_full_packet_read = true;
   // Timing, µs
   uint32_t cpu_init_us = 1000;
@@ -106,6 +116,9 @@ class Emulator {
   // --- fault injection
   void nackNext(uint32_t count, uint32_t after = 0);  ///< NACK `count` transactions after `after`
   void setStuck(bool stuck) { stuck_ = stuck; }       ///< stop publishing packets/results
+  /// Hung application: app commands are never taken (CMD_STAT keeps the command) until a
+  /// cpu_reset (ENABLE bit 7) or a power cycle.
+  void setAppHung(bool hung) { app_hung_ = hung; }
   void corruptNextWram(uint32_t count) { corrupt_wram_ = count; }  ///< flip a bit on receipt
   /// The scene the next factory calibrations (0x20) see, kept over power cycles: crosstalk of
   /// zone z = 1000 + 37 z + SPAD map + `crosstalk_offset`; `status` goes to byte 0xB8 of the
@@ -198,7 +211,7 @@ class Emulator {
   uint8_t spad_map_ = 1, hist_dump_ = 0;
   uint8_t int_status_ = 0, int_enab_ = 0;
   uint8_t tid_ = 0;
-  bool measuring_ = false, stuck_ = false;
+  bool measuring_ = false, stuck_ = false, app_hung_ = false;
   uint64_t measure_start_at_ = 0, next_publish_at_ = 0;
   bool waiting_publish_ = false;   // a packet/result is scheduled
   bool record_pending_ = false;    // published, not yet released by the host

@@ -56,6 +56,10 @@ void Emulator::defaultCommonPage() {
 void Emulator::appCommand(uint8_t cmd) {
   if (cmd < 0x10) return;  // hosts write commands >= 0x10 only
   ++stats_.app_commands;
+  if (app_hung_) {  // a hung app: the command stays in CMD_STAT, never executed
+    cmd_stat_ = cmd;
+    return;
+  }
   if (cmd_pending_) {  // previous command still running: ignore (documented for the bootloader)
     ++stats_.app_rejected;
     return;

@@ -66,7 +66,11 @@ Status Tmf8820::readRegs(uint8_t reg, uint8_t* data, uint8_t len) {
 
 Status Tmf8820::powerUp() {
   uint8_t en = 0;
+  // Read twice here too: the first read after an ENABLE write can be stale (tmf8820.md §3). After
+  // resetToBootloader() (cpu_reset) or an MCU reset right after a pon write, a single read could
+  // still show the old 0x61/0x41 while the CPU restarts, and the cpu_ready wait would be skipped.
   Status s = readReg(reg::kEnable, en);
+  if (s == Status::kOk) s = readReg(reg::kEnable, en);
   if (s != Status::kOk) return s;
   if ((en & (enable::kCpuReady | enable::kPon)) == (enable::kCpuReady | enable::kPon)) {
     return Status::kOk;  // already awake (bootloader ready 0x41, or app running 0x61)
@@ -120,9 +124,16 @@ Status Tmf8820::begin(const ImageSource& image, bool* warm) {
     // Warm start: the sensor stayed powered while the MCU reset (UW: ENABLE == 0x61). It may
     // still be measuring from before; STOP it so that the next commands are accepted.
     if (warm) *warm = true;
-    return stop();
+    s = stop();
+    if (s != Status::kCommandTimeout && s != Status::kCommandError) return s;
+    // The app does not take STOP (hung): without this, every recovery attempt would hit the
+    // same wall. Restart its CPU into the bootloader and download again. AN §2.4.1: ENABLE
+    // cpu_reset with powerup_select 0 restarts the bootloader (inferred).
+    s = resetToBootloader();
+    if (s != Status::kOk) return s;
+  } else if (!info.isBootloader()) {
+    return Status::kUnknownApp;
   }
-  if (!info.isBootloader()) return Status::kUnknownApp;
   if (warm) *warm = false;
   return downloadImage(image);
 }
@@ -286,14 +297,9 @@ Status Tmf8820::recover(const ImageSource& image, bool short_range, const Measur
                         const uint8_t* cal) {
   measuring_ = false;
   have_tid_ = false;
-  // begin() re-detects: warm app -> STOP; bootloader (app lost) -> download again.
+  // begin() re-detects: warm app -> STOP (a hung app -> cpu_reset); bootloader (app lost) ->
+  // download again.
   Status s = begin(image, nullptr);
-  if (s == Status::kCommandTimeout || s == Status::kCommandError) {
-    // The app did not take STOP: reset its CPU into the bootloader and download again.
-    // AN §2.4.1: ENABLE cpu_reset with powerup_select 0 restarts the bootloader (inferred).
-    s = resetToBootloader();
-    if (s == Status::kOk) s = begin(image, nullptr);
-  }
   if (s == Status::kOk && short_range) s = setShortRange(true);
   if (s == Status::kOk && cal) s = loadCalibration(cal);
   if (s == Status::kOk) s = configure(cfg);

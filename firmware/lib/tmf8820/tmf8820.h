@@ -124,7 +124,8 @@ class Tmf8820 {
   /// Read the 4-byte serial number (0x1C..0x1F, LE).
   Status readSerial(uint32_t& serial);
   /// Power up; if the measurement app already runs (ENABLE 0x61 and APPID 0x03, warm start)
-  /// skip the download, else download `image`. `warm` tells which happened.
+  /// skip the download (STOP it; if STOP is not taken, cpu_reset and download), else download
+  /// `image`. `warm` tells which happened.
   Status begin(const ImageSource& image, bool* warm = nullptr);
   /// Bootloader download: DOWNLOAD_INIT, ADDR_RAM, W_RAM chunks (retried), RAMREMAP_RESET, wait
   /// for APPID 0x03 and ENABLE 0x61.

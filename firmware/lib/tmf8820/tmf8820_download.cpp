@@ -4,10 +4,6 @@
 
 namespace tmf8820 {
 
-namespace {
-constexpr uint8_t kReady[3] = {0x00, 0x00, 0xFF};  // status OK, size 0, checksum
-}
-
 // Sends CMD, SIZE, DATA, CSUM to register 0x08 as pieces that fit the bus buffer. Data come from
 // `data` or, for W_RAM, straight from the image (no 128-byte RAM copy on the AVR).
 Status Tmf8820::blSendFrame(uint8_t command, uint8_t len, const uint8_t* data,
@@ -59,10 +55,13 @@ Status Tmf8820::blWaitReady() {
     uint8_t st[3];
     const Status s = readRegs(reg::kCmdStat, st, 3);
     if (s != Status::kOk) return s;
-    if (st[0] == kReady[0] && st[1] == kReady[1] && st[2] == kReady[2]) return Status::kOk;
-    // An error answer is a well-formed status frame: status 0x01-0x0F, size 0, valid checksum.
-    // Anything else (e.g. our own command bytes still in the register) means "busy".
-    if (st[0] != 0 && st[0] < 0x10 && st[1] == 0 && st[2] == static_cast<uint8_t>(~st[0])) {
+    // UNCERTAIN (two readings, both handled): AN §3.2 says the ready answer is `00 00 FF`; the
+    // UW/ams Arduino driver, which works on real hardware, reads 3 bytes but checks only the
+    // status byte (<= 0x0F = a status, 0 = OK). So only st[0] decides: while the command runs,
+    // 0x08 still holds our command byte (always >= 0x11); any value 0x00-0x0F was written by the
+    // bootloader, whatever the size/checksum bytes show.
+    if (st[0] == 0) return Status::kOk;
+    if (st[0] < 0x10) {
       last_bl_status_ = st[0];
       if (st[0] == kBlStatusChecksum) {
         ++counters_.bootloader_checksum;
@@ -123,8 +122,10 @@ Status Tmf8820::downloadImage(const ImageSource& image) {
   // DOWNLOAD_INIT: skipped by the ams Arduino and Python drivers, sent by AN, SF, PK and RV;
   // DS: "initialize the download HW for secure devices". Sent here (harmless, tmf8820.md §5.3).
   const uint8_t seed = bl::kDownloadInitSeed;
+  // UNCERTAIN (both readings handled): a part that refuses or ignores it (error status or no
+  // answer) is downloaded anyway, as the ams drivers do without it; only bus errors abort.
   s = blCommand(bl::kDownloadInit, &seed, 1);
-  if (s != Status::kOk) return s;
+  if (s != Status::kOk && (s < Status::kBootloaderTimeout || s > Status::kBootloaderChecksum)) return s;
 
   for (uint32_t offset = 0; offset < size; offset += bl::kMaxPayload) {
     const uint8_t len = static_cast<uint8_t>((size - offset) < bl::kMaxPayload ? (size - offset)

@@ -102,7 +102,9 @@ Status Tmf8820::readMeasurement(HistogramAssembler& assembler, HistogramSink& si
     assembler.addPacket(p, scratch_ + hist::kHeaderBytes, sink);
   }
   uint8_t got = 0;
-  Status s = waitInterrupt(intr::kResult, timeout::kPacketUs, got);
+  // The result may need processing time after the last packet (not documented, UNCERTAIN):
+  // allow as long as for the first packet rather than the 50 ms packet-to-packet timeout.
+  Status s = waitInterrupt(intr::kResult, first_timeout, got);
   if (s != Status::kOk) return s;
   s = readResult(result);
   // Blocking mode: the next measurement starts once the result has been read (AN §4.7).

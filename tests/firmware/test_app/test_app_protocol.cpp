@@ -439,3 +439,28 @@ TEST_CASE("FACTORY_CALIBRATE without a working sensor is refused; an I2C failure
   rig.app->poll();
   CHECK(rig.app->sensorReady());
 }
+
+TEST_CASE("a hung sensor app (no data, STOP not taken) is reset and downloaded again by the recovery") {
+  AppRig rig;
+  rig.boot();
+  rig.take();
+  rig.start(0);
+  rig.take();
+  rig.app->poll();
+  CHECK(only(rig.take(), tofproto::kMsgHistogram).size() == 1);
+  rig.emu.setStuck(true);
+  rig.emu.setAppHung(true);
+  rig.app->poll();
+  auto errors = only(rig.take(), tofproto::kMsgError);
+  REQUIRE(errors.size() == 1);
+  CHECK(error(errors[0]).code == ErrorCode::SENSOR_NO_DATA);
+  rig.emu.setStuck(false);
+  rig.app->poll();  // recovery: STOP times out -> cpu_reset -> download -> stored calibration
+  CHECK(rig.app->sensorReady());
+  CHECK(only(rig.take(), tofproto::kMsgLog).size() == 1);  // "sensor recovered"
+  CHECK(rig.app->driver().counters().downloads == 2);
+  CHECK(rig.emu.hasCalibration());
+  rig.app->poll();
+  auto msgs = rig.take();
+  CHECK(only(msgs, tofproto::kMsgHistogram).size() == 1);
+}

@@ -3,6 +3,8 @@
 #include <doctest/doctest.h>
 
 #include <cstring>
+#include <utility>
+#include <vector>
 
 #include "driver_rig.h"
 
@@ -175,4 +177,93 @@ TEST_CASE("timeouts survive the 32-bit microsecond wrap-around") {
   RecordingSink sink;
   REQUIRE(rig.assembler.setTrim(1, 80, 0x3FF) == Status::kOk);
   CHECK(rig.drv.readMeasurement(rig.assembler, sink, nullptr, nullptr) == Status::kOk);
+}
+
+namespace {
+// Forwards to the emulated bus and records the register byte and length of every write.
+struct RecordingBus : tmf8820::I2cBus {
+  explicit RecordingBus(tmf8820emu::EmulatedBus& b) : inner(b) {}
+  tmf8820emu::EmulatedBus& inner;
+  std::vector<std::pair<uint8_t, uint8_t>> writes;  // (register, data bytes)
+  uint8_t maxTransferBytes() const override { return inner.maxTransferBytes(); }
+  tmf8820::I2cStatus write(uint8_t a, const uint8_t* d, uint8_t n) override {
+    writes.emplace_back(d[0], static_cast<uint8_t>(n - 1));
+    return inner.write(a, d, n);
+  }
+  tmf8820::I2cStatus read(uint8_t a, uint8_t* d, uint8_t n) override { return inner.read(a, d, n); }
+  tmf8820::I2cStatus writeThenRead(uint8_t a, const uint8_t* w, uint8_t wn, uint8_t* r, uint8_t rn) override {
+    return inner.writeThenRead(a, w, wn, r, rn);
+  }
+};
+}  // namespace
+
+TEST_CASE("a W_RAM frame goes out as the UW shim sends it: 31 data bytes per write, advanced address") {
+  Rig rig;
+  RecordingBus rec(rig.bus);
+  tmf8820::Tmf8820 drv(rec, rig.clock);
+  REQUIRE(drv.begin(rig.image) == Status::kOk);
+  // The first full W_RAM frame (41 80 <128 bytes> csum = 131 bytes) starts at register 0x08.
+  size_t i = 0;
+  while (i < rec.writes.size() && !(rec.writes[i].first == 0x08 && rec.writes[i].second == 31)) ++i;
+  REQUIRE(i + 4 < rec.writes.size());
+  const std::pair<uint8_t, uint8_t> want[5] = {{0x08, 31}, {0x27, 31}, {0x46, 31}, {0x65, 31}, {0x84, 7}};
+  for (int k = 0; k < 5; ++k) {
+    CHECK(rec.writes[i + k].first == want[k].first);
+    CHECK(rec.writes[i + k].second == want[k].second);
+  }
+}
+
+TEST_CASE("UW reading of the bootloader status: only 0x08 holds the status, the download still works") {
+  tmf8820emu::Options o;
+  o.bl_status_byte_only = true;
+  Rig rig(o);
+  REQUIRE(rig.drv.begin(rig.image) == Status::kOk);
+  CHECK(rig.emu.appRunning());
+  CHECK(std::memcmp(rig.emu.ram().data(), rig.image_bytes.data(), 2600) == 0);
+  rig.emu.powerOff();
+  rig.emu.powerOn();
+  rig.emu.corruptNextWram(1);  // an error status is still recognised by its status byte alone
+  REQUIRE(rig.drv.begin(rig.image) == Status::kOk);
+  CHECK(rig.drv.counters().bootloader_checksum == 1);
+  CHECK(rig.drv.counters().chunk_retries == 1);
+}
+
+TEST_CASE("a part that refuses DOWNLOAD_INIT is downloaded anyway (the ams drivers never send it)") {
+  tmf8820emu::Options o;
+  o.download_init_refused = true;
+  Rig rig(o);
+  REQUIRE(rig.drv.begin(rig.image) == Status::kOk);
+  CHECK(rig.emu.stats().bl_rejected == 1);
+  CHECK(rig.emu.appRunning());
+  CHECK(std::memcmp(rig.emu.ram().data(), rig.image_bytes.data(), 2600) == 0);
+}
+
+TEST_CASE("after cpu_reset the stale first ENABLE read does not fake cpu_ready") {
+  tmf8820emu::Options o;
+  o.cpu_init_us = 5000;  // longer than the 2 ms resetToBootloader() waits
+  Rig rig(o);
+  REQUIRE(rig.drv.begin(rig.image) == Status::kOk);
+  REQUIRE(rig.drv.resetToBootloader() == Status::kOk);
+  CHECK((rig.emu.peek(0xE0) & 0x40) != 0);  // powerUp() returned only once the CPU was ready
+  tmf8820::AppInfo info;
+  REQUIRE(rig.drv.readAppInfo(info) == Status::kOk);
+  CHECK(info.isBootloader());
+}
+
+TEST_CASE("a hung app that does not take STOP is reset into the bootloader and downloaded again") {
+  Rig rig;
+  REQUIRE(rig.drv.begin(rig.image) == Status::kOk);
+  rig.emu.setAppHung(true);
+  tmf8820::Tmf8820 after_mcu_reset(rig.bus, rig.clock);
+  bool warm = true;
+  REQUIRE(after_mcu_reset.begin(rig.image, &warm) == Status::kOk);
+  CHECK_FALSE(warm);
+  CHECK(after_mcu_reset.counters().downloads == 1);
+  CHECK(rig.emu.appRunning());
+  REQUIRE(after_mcu_reset.configure(Rig::dumpConfig()) == Status::kOk);
+  REQUIRE(after_mcu_reset.start() == Status::kOk);
+  REQUIRE(rig.assembler.setTrim(1, 80, 0x3FF) == Status::kOk);
+  RecordingSink sink;
+  CHECK(after_mcu_reset.readMeasurement(rig.assembler, sink, nullptr, nullptr) == Status::kOk);
+  CHECK(sink.channels.size() == 10);
 }

@@ -205,3 +205,15 @@ TEST_CASE("measurement with dump off is refused by the driver as a packet-order 
   RecordingSink sink;
   CHECK(rig.drv.readMeasurement(rig.assembler, sink, nullptr, nullptr) == Status::kPacketOrder);
 }
+
+TEST_CASE("a result published well after the last packet (processing time) is still read") {
+  tmf8820emu::Options o;
+  o.result_delay_us = 120000;  // > the 50 ms packet-to-packet timeout
+  Rig rig(o);
+  REQUIRE(rig.bootAndStart() == Status::kOk);
+  REQUIRE(rig.assembler.setTrim(1, 80, 0x3FF) == Status::kOk);
+  RecordingSink sink;
+  tmf8820::ResultSummary result;
+  CHECK(rig.drv.readMeasurement(rig.assembler, sink, &result, nullptr) == Status::kOk);
+  CHECK(sink.channels.size() == 10);
+}
