@@ -34,6 +34,7 @@ __all__ = [
     "serpentine",
     "move_time",
     "capture_frames",
+    "check_held",
     "run_sweep",
 ]
 
@@ -322,6 +323,24 @@ def capture_frames(frames: Iterator[Frame], n: int, channel: int, not_before: fl
     raise DeviceError("the sensor stopped sending frames", "check the device, then --resume")
 
 
+def check_held(robot: Robot, q_ref: Sequence[float], tol: float, what: str) -> None:
+    """Raise :class:`RobotError` unless the robot is still ready and at ``q_ref`` (± ``tol`` rad).
+
+    Run after a capture: frames taken while a protective stop hit, or while someone pushed
+    or jogged the arm, must not be stored. ``robot.check_ready()`` is used when the backend
+    has one (the UR: stops, robot mode, control script).
+    """
+    check_ready = getattr(robot, "check_ready", None)
+    if check_ready is not None:
+        check_ready()
+    drift = float(np.max(np.abs(np.asarray(robot.joint_state().q) - np.asarray(q_ref))))
+    if drift > tol:
+        raise RobotError(f"{what}: the robot moved {drift:.4f} rad while its frames were "
+                         f"captured (tolerance {tol}); its frames were discarded",
+                         "check for a protective stop, a collision or someone jogging the "
+                         "arm, then rerun (--resume for a sweep)")
+
+
 def run_sweep(plan: SweepPlan, robot: Robot, sensor: Sensor, store, clock: Clock,
               progress: bool = True, on_pose: Callable[[int], None] | None = None,
               latency_s: float = 0.0) -> int:
@@ -367,15 +386,7 @@ def run_sweep(plan: SweepPlan, robot: Robot, sensor: Sensor, store, clock: Clock
                                  "check for a protective stop or obstruction, then --resume")
             got = capture_frames(frames, s.n_frames, s.channel, settled, sync, boot)
             # A protective / emergency stop or a push during the capture: discard this pose.
-            check_ready = getattr(robot, "check_ready", None)
-            if check_ready is not None:
-                check_ready()
-            drift = float(np.max(np.abs(np.asarray(robot.joint_state().q) - q_actual)))
-            if drift > s.position_tol:
-                raise RobotError(f"pose {i}: the robot moved {drift:.4f} rad while its frames "
-                                 f"were captured (tolerance {s.position_tol}); pose discarded",
-                                 "check for a protective stop, a collision or someone "
-                                 "jogging the arm, then --resume")
+            check_held(robot, q_actual, s.position_tol, f"pose {i}")
             store.add_pose(i, q, q_actual, got, clock.now())
             captured += 1
             bar.update(1)

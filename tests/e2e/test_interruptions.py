@@ -136,3 +136,46 @@ def test_capture_discards_frames_started_before_settling():
         capture_frames(frames, 2, 5, 0.0, ClockSync(), 1)
     with pytest.raises(DeviceError, match="stopped sending"):
         capture_frames(iter([_frame(0, 0)]), 2, 5, 0.0, ClockSync(), 1)
+
+
+class _J1Model:
+    metadata = {"first_pose_q": list(BASE)}
+
+
+class _FrameSource:
+    def hello(self):
+        from tofprox.interfaces import DeviceInfo
+
+        return DeviceInfo("sim", "1.0", 0, "sim", "sim", 1, 1)
+
+    def frames(self):
+        return iter([_frame(k, 2_000_000 + k * 300_000) for k in range(20)])
+
+
+@pytest.mark.parametrize("how", ["protective_stop", "pushed"])
+def test_calibration_refuses_frames_taken_during_a_stop(how, monkeypatch):
+    """calibrate: a protective stop or a push during the J_1 capture stores nothing."""
+    import tofprox.method
+    from tofprox.commands.calibrate import calibrate_with
+
+    b = open_backends("sim", None, envelope=ENV)
+    robot = StoppedDuringCapture(b.robot, at=1, how=how)
+    robot.check_ready = _ready_until_second_call(robot)
+    called = []
+    monkeypatch.setattr(tofprox.method, "calibrate", lambda *a: called.append(a))
+    with pytest.raises(RobotError):
+        calibrate_with(_J1Model(), robot, _FrameSource(), b.clock, settle_s=0.1, speed=1.0,
+                       accel=2.0, n_frames=3, channel=5)
+    assert called == []  # no calibration was computed from those frames
+
+
+def _ready_until_second_call(robot):
+    inner = robot.check_ready
+    calls = {"n": 0}
+
+    def check_ready():
+        calls["n"] += 1
+        if calls["n"] >= 2:  # fine after settling, stopped during the capture
+            inner()
+
+    return check_ready

@@ -80,24 +80,30 @@ def j1_q(model) -> "np.ndarray":
 
 
 def calibrate_with(model, robot, sensor, clock, settle_s: float, speed: float, accel: float,
-                   n_frames: int, channel: int, latency_s: float = 0.0):
+                   n_frames: int, channel: int, latency_s: float = 0.0,
+                   position_tol: float = 0.01):
     """Move to J_1, take ``n_frames`` frames of ``channel`` started after settling, calibrate.
 
     ``latency_s``: fixed ``t_end_us`` → reception delay (see :class:`ClockSync`).
+    ``position_tol``: largest |q − J_1| (rad) after settling and during the capture; a
+    protective stop or a push in between raises :class:`RobotError` and stores nothing.
     """
     import numpy as np
 
     from tofprox.method import calibrate
-    from tofprox.sweep import capture_frames
+    from tofprox.sweep import capture_frames, check_held
     from tofprox.timesync import ClockSync
 
     info = sensor.hello()
     q1 = j1_q(model)
     robot.move_to(q1, speed, accel)
     clock.sleep(settle_s)
+    q_settled = np.asarray(robot.joint_state().q, dtype=np.float64)
+    check_held(robot, q1, position_tol, "calibration at J_1 (after settling)")
     frames = capture_frames(iter(sensor.frames()), n_frames, channel, clock.now(),
                             ClockSync(latency_s=latency_s),
                             info.boot_counter)
+    check_held(robot, q_settled, position_tol, "calibration at J_1")
     hists = np.stack([f.histogram() for f in frames])
     return calibrate(model, hists, info.boot_counter)
 
