@@ -449,3 +449,26 @@ def test_connection_lost_during_movej_is_a_clear_error_and_reconnects_next_call(
         robot.move_to([0.0, -1.5, 0.0, -1.5, 0.0, 0.1], 0.5, 0.5)
     robot.move_to([0.0, -1.5, 0.0, -1.5, 0.0, 0.2], 0.5, 0.5)  # reconnected, fresh interfaces
     assert counts == {"recv": 2, "ctrl": 2} and arm.q[5] == 0.2
+
+
+def test_controller_timestamps_are_mapped_to_host_time_of_measurement():
+    """getTimestamp is s since controller start; joint_state().t must be host monotonic time."""
+    t0 = time.monotonic() - 3600.0  # the controller booted an hour ago
+
+    class Clocked(FakeReceive):
+        def getTimestamp(self):
+            return math.floor((time.monotonic() - t0) / 0.008) * 0.008  # 125 Hz samples
+
+        def getActualQ(self):
+            return [self.getTimestamp()] * 6  # q encodes its sample's controller time
+
+    arm = FakeArm()
+    robot = URRobot("10.0.0.2", control_factory=lambda h: FakeControl(arm, h),
+                    receive_factory=lambda h: Clocked(arm, h), probe=False, control=False)
+    errors = []
+    for _ in range(200):
+        s = robot.joint_state()
+        errors.append(s.t - (t0 + s.q[0]))  # host time at which that sample was measured
+        time.sleep(0.002)
+    # Never earlier than the measurement; later by at most one sample period plus scheduling.
+    assert min(errors) > -1e-6 and max(errors[20:]) < 0.012, (min(errors), max(errors))

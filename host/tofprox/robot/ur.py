@@ -1,11 +1,19 @@
 # SPDX-License-Identifier: MIT
 """UR5 (any UR CB3 / e-Series) backend over ur_rtde.
 
-Motion uses ``RTDEControlInterface.moveJ(q, speed, acceleration)``; joint states come from
-``RTDEReceiveInterface.getActualQ()`` with the controller's ``getTimestamp()``, mapped to the
-host clock with a :class:`~tofprox.timesync.ClockSync` (lower envelope of (controller time,
-host poll time) pairs), so a sample's time is when the controller measured it, not when we
-happened to poll.
+Motion uses ``RTDEControlInterface.moveJ(q, speed, acceleration, asynchronous=True)`` (rad,
+rad/s and rad/s² of the leading axis; linear in joint space) and waits for arrival by polling
+the receive interface, so Ctrl-C, a timeout or a lost link can end in ``stopJ(2.0)``. Before
+anything is sent: target and current position inside the envelope, speed/accel under the
+envelope caps and ur_rtde's own limits (3.14 rad/s, 40 rad/s²), and :meth:`URRobot.check_ready`
+(robot mode RUNNING, no protective / emergency stop, control script running). ur_rtde reports
+a protective / emergency stop by moveJ returning False, not by raising.
+
+Joint states come from ``RTDEReceiveInterface.getActualQ()`` with ``getTimestamp()`` (s since
+the controller started) of the same sample, mapped to the host's monotonic clock (the one
+frames are stamped with) by a :class:`~tofprox.timesync.ClockSync` over (controller time,
+host poll time) pairs: its lower envelope removes polling jitter, so a sample's time is when
+the controller measured it (plus the unobservable minimum network delay, well under 1 ms).
 
 The ur_rtde constructors have no timeout of their own: against a port that accepts but never
 answers they hang forever, and against dropped SYNs they take ≈134 s. Worse, measured here with
