@@ -70,3 +70,24 @@ def test_binned_rate_and_mae():
     assert [(r["k"], r["n"]) for r in rates] == [(1, 2), (1, 1), (1, 2)]
     m = mean_abs_error(np.array([1.0, np.nan, 3.0]), np.array([2.0, 5.0, 3.0]))
     assert m == {"mae": 0.5, "median": 0.5, "bias": -0.5, "n": 2}
+
+
+@pytest.mark.parametrize("k, n", [(0, 1000), (3, 4), (27, 48), (48, 48), (1, 275)])
+def test_wilson_interval_matches_scipy(k, n):
+    from scipy.stats import binomtest
+
+    ci = binomtest(k, n).proportion_ci(confidence_level=0.95, method="wilson")
+    lo, hi = wilson_interval(k, n)
+    # scipy uses the exact normal quantile (1.95996...), the metric the paper's 1.96.
+    assert lo == pytest.approx(ci.low, abs=2e-4) and hi == pytest.approx(ci.high, abs=2e-4)
+
+
+def test_binned_rate_leaves_out_values_outside_the_edges_and_empty_mae_is_nan():
+    v = np.array([-0.5, 0.0, 2.9, 3.0, 9.0, 9.5])
+    d = np.array([True, True, False, True, True, True])
+    rates = binned_rate(v, d, np.array([0.0, 3.0, 6.0, 9.0]))
+    assert [(r["k"], r["n"]) for r in rates] == [(1, 2), (1, 1), (1, 1)]  # -0.5 and 9.5 dropped
+    empty = binned_rate(v, d, np.array([20.0, 30.0]))[0]
+    assert empty["n"] == 0 and np.isnan(empty["rate"]) and np.isnan(empty["lo"])
+    m = mean_abs_error(np.array([np.nan, np.nan]), np.array([1.0, 2.0]))
+    assert m["n"] == 0 and np.isnan(m["mae"])
