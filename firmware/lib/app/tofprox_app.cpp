@@ -113,6 +113,15 @@ Status App::bootSensor(bool force_download, bool reload_calibration) {
       sendLog(tofproto::LogLevel::WARNING,
               APP_TEXT("no stored calibration: running factory calibration once (needs no target within 40 cm)"));
       s = calibrateAndStore();
+      if (s == Status::kCalibrationFailed) {
+        // Without a calibration the chip measures on its default one (AN §4.2: CALIBRATION_STATUS
+        // 0x31). Report the failure and stream anyway: retrying the 4 s calibration in the
+        // recovery loop cannot succeed while the scene (a target within 40 cm) stays. Nothing
+        // is stored, so the next boot (or FACTORY_CALIBRATE) tries again.
+        sendError(s);
+        ++counters_.sensor_errors;
+        s = drv_.configure(measureConfig());
+      }
     }
   }
   sensor_ready_ = s == Status::kOk;

@@ -464,3 +464,25 @@ TEST_CASE("a hung sensor app (no data, STOP not taken) is reset and downloaded a
   auto msgs = rig.take();
   CHECK(only(msgs, tofproto::kMsgHistogram).size() == 1);
 }
+
+TEST_CASE("first boot with a target within 40 cm: calibration fails, ERROR is sent, streaming works uncalibrated") {
+  AppRig rig;
+  rig.emu.setCalibrationScene(0, 0x05);
+  rig.boot();
+  auto msgs = rig.take();
+  auto errors = only(msgs, tofproto::kMsgError);
+  REQUIRE(errors.size() == 1);
+  CHECK(error(errors[0]).code == ErrorCode::CALIBRATION_FAILED);
+  CHECK(only(msgs, tofproto::kMsgHello).size() == 1);
+  CHECK(rig.app->sensorReady());
+  CHECK(rig.emu.histDump() == 1);  // measuring settings restored after the failed calibration
+  uint8_t cal[tmf8820::kCalibrationBytes];
+  CHECK_FALSE(tofapp::loadStoredCalibration(rig.storage, 0x00C0FFEE, 1, 1, cal));  // nothing stored
+  CHECK_FALSE(tofapp::loadStoredCalibration(rig.storage, 0x00C0FFEE, 1, 0, cal));
+  rig.start(0);
+  rig.app->poll();
+  msgs = rig.take();
+  CHECK(only(msgs, tofproto::kMsgHistogram).size() == 1);
+  CHECK(only(msgs, tofproto::kMsgError).empty());
+  CHECK(rig.emu.calibrationsRun() == 1);  // not re-run by a recovery loop
+}
