@@ -34,9 +34,10 @@ from tofprox.method._validate import InvalidInputError
 __all__ = ["kde_density", "kde_mode", "kde_mode_1d", "remove_ambient"]
 
 _GRID_STEP_SIGMAS = 0.25
+_BATCH_GRID_STEP_SIGMAS = 0.5   # the batch brackets are then resolved by golden section + Newton
 _N_REFINE = 3              # coarse local maxima refined per histogram
 _NEWTON_ITERS = 2
-_GOLDEN_ITERS = 5
+_GOLDEN_ITERS = 6
 _GOLDEN = (5 ** 0.5 - 1) / 2
 _CHUNK = 1024              # rows per block (bounds the (rows, grid, bins) temporaries)
 
@@ -157,7 +158,7 @@ def _mode_sorted(v: np.ndarray, sigma: float) -> np.ndarray:
     hi = np.maximum(hi, lo)
 
     # 3. Grid search over [lo, hi], rows grouped by grid size.
-    step = _GRID_STEP_SIGMAS * sigma
+    step = _BATCH_GRID_STEP_SIGMAS * sigma
     n_grid = (np.floor((hi - lo) / step).astype(np.intp) + 2)
     bucket = 8 * ((n_grid + 7) // 8)
     result = np.empty(rows)
