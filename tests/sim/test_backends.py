@@ -1,6 +1,9 @@
 # SPDX-License-Identifier: MIT
 """SimClock, SimRobot and SimSensor behave like the real backends (interfaces.py)."""
 
+import dataclasses
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -141,8 +144,6 @@ def test_same_seed_same_frames():
     ({"period_ms": -1}, "period_ms must be ≥ 0"),
 ])
 def test_out_of_range_config_is_refused_and_the_old_one_kept(rig, change, words):
-    import dataclasses
-
     sensor = rig[3]
     good = SensorConfig(kilo_iterations=550)
     sensor.configure(good)
@@ -179,3 +180,36 @@ def test_same_seed_same_power_ups():
     assert pa == pb
     np.testing.assert_array_equal(ca, cb)
     assert run(6)[0] != pa
+
+
+def _configure_limits():
+    """(field, out-of-limit value) for every CONFIGURE field the spec bounds."""
+    import yaml
+
+    spec = yaml.safe_load((Path(__file__).resolve().parents[2] / "protocol" / "spec.yaml").read_text())
+    msg = next(m for m in spec["messages"] if m["name"] == "configure")
+    cases = []
+    for f in msg["fields"]:
+        if f["name"] in {x.name for x in dataclasses.fields(SensorConfig)}:
+            cases += [(f["name"], f["min"] - 1)] if "min" in f else []
+            cases += [(f["name"], f["max"] + 1)] if "max" in f else []
+    return cases
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "product gap in tofprox/sim/sensor.py SimSensor.configure: it accepts CONFIGURE values the "
+    "spec's limits (protocol/spec.yaml, enforced by the firmware with NACK BAD_CONFIG_VALUE) refuse: "
+    "period_ms 0 and 10001, kilo_iterations 9, i2c_khz 9 and 1001, so code tried on the simulator "
+    "can fail on the device. Remove the marker when fixed."))
+def test_sim_refuses_every_configure_value_the_device_would(rig):
+    sensor = rig[3]
+    cases = _configure_limits()
+    assert len(cases) >= 10
+    accepted = []
+    for name, value in cases:
+        try:
+            sensor.configure(dataclasses.replace(SensorConfig(), **{name: value}))
+        except ConfigError:
+            continue
+        accepted.append((name, value))
+    assert accepted == []
