@@ -40,7 +40,7 @@ def test_grid_in_radians():
 
 
 @pytest.mark.parametrize("raw, words", [
-    ({"method": {"tt": 1}}, ["unknown configuration key 'method.tt'", "t"]),
+    ({"method": {"tt": 1}}, ["unknown configuration key 'method.tt'", "use one of: c, interpolation, t"]),
     ({"method": {"t": 0}}, ["method.t", "out of range", "(0, 1]"]),
     ({"roc": {"t_values": [0.1, 1.5]}}, ["roc.t_values", "1.5"]),
     ({"method": {"c": 2.5}}, ["method.c", "integer"]),
@@ -63,6 +63,28 @@ def test_config_errors_name_key_and_fix(raw, words):
     assert text.startswith("x.toml: ")
     for w in words:
         assert w in text
+
+
+_NO_FIX = pytest.mark.xfail(strict=True, reason=(
+    "product gap in tofprox/evaluate/config.py: this ConfigError names the problem but gives no fix "
+    "(hint is None), against the house rule 'clear errors naming problem + fix'. Remove when fixed."))
+
+
+@pytest.mark.parametrize("raw", [
+    {"method": {"tt": 1}}, {"method": {"t": 0}}, {"roc": {"t_values": [0.1, 1.5]}},
+    pytest.param({"method": {"c": 2.5}}, marks=_NO_FIX),
+    {"method": {"interpolation": "cubic"}}, {"scene": {"ambient": "sunlight"}}, {"preset": "medium"},
+    {"method": 3},
+    pytest.param({"reference": {"count": [12, 16]}}, marks=_NO_FIX),
+    {"self_detection": {"subsample": [2, 3]}}, {"self_detection": {"subsample": [1, 20]}},
+    {"true_positive": {"conditions": [["brick", 0.0]]}},
+    pytest.param({"true_positive": {"distance_cm": [28.0, 1.0]}}, marks=_NO_FIX),
+    {"nlos": {"proximities_cm": [7.0]}}, {"experiments": {"run": ["everything"]}},
+], ids=lambda raw: next(iter(raw)))
+def test_every_config_error_carries_a_fix(raw):
+    with pytest.raises(ConfigError) as err:
+        config_from_dict(raw, source="x.toml")
+    assert err.value.hint and "fix: " + err.value.hint in str(err.value)
 
 
 def test_file_errors(tmp_path):
