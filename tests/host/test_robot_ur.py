@@ -344,6 +344,25 @@ def test_hanging_constructor_hits_our_deadline():
     release.set()
 
 
+def test_constructor_hanging_with_the_gil_held_cannot_freeze_the_process():
+    """A thread deadline cannot fire while a C call holds the GIL; the watchdog must."""
+    code = textwrap.dedent("""
+        import re, time
+        import tofprox.robot.ur as ur
+        ur.GIL_WATCHDOG_GRACE_S = 1.0
+        hold_gil = lambda host: re.match(r"(a+)+$", "a" * 34 + "b")  # minutes, GIL held
+        ur.URRobot("10.0.0.2", receive_factory=hold_gil, control_factory=hold_gil,
+                   probe=False, connect_timeout_s=0.5)
+        print("RETURNED")
+    """)
+    t0 = time.monotonic()
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=60)
+    assert time.monotonic() - t0 < 30
+    assert proc.returncode != 0 and "RETURNED" not in proc.stdout
+    assert "ur_rtde_call_hung_holding_the_gil" in proc.stderr, proc.stderr
+
+
 def test_call_with_deadline_wraps_errors():
     with pytest.raises(RobotError, match="boom"):
         call_with_deadline(lambda: (_ for _ in ()).throw(RuntimeError("boom")), 1.0, "x")

@@ -27,6 +27,7 @@ covers constructors that block while releasing the GIL, and injected test double
 
 from __future__ import annotations
 
+import faulthandler
 import socket
 import struct
 import threading
@@ -126,23 +127,41 @@ def probe_rtde(host: str, port: int = RTDE_PORT, timeout_s: float = 5.0) -> None
                              _HINT_NET) from exc
 
 
+#: Extra time, s, after a deadline before the GIL watchdog ends a frozen process.
+GIL_WATCHDOG_GRACE_S = 5.0
+
+
 def call_with_deadline(fn: Callable[[], Any], timeout_s: float, what: str) -> Any:
     """Run ``fn()`` in a daemon thread; return its result or raise :class:`RobotError`.
 
     On timeout the thread is left running (a hung ur_rtde constructor cannot be interrupted);
     an exception raised by ``fn`` is re-raised as :class:`RobotError`.
+
+    A constructor that hangs while *holding the GIL* (ur-rtde 1.6.5 does; e.g. the control
+    interface waiting forever for its script to start) freezes every Python thread, so our
+    deadline could never fire and Ctrl-C would do nothing. For that case a
+    :func:`faulthandler.dump_traceback_later` watchdog (a C thread that needs no GIL) is armed
+    for ``timeout_s + GIL_WATCHDOG_GRACE_S``: it prints the stack (naming the hung ur_rtde
+    call) and exits the process with status 1. Nothing is lost: the sweep store commits per
+    pose. It is disarmed as soon as we regain control.
     """
     box: dict[str, Any] = {}
 
-    def work() -> None:
+    def ur_rtde_call_hung_holding_the_gil__check_remote_control_and_pendant() -> None:
         try:
             box["value"] = fn()
         except Exception as exc:  # noqa: BLE001 - ur_rtde raises bare RuntimeError
             box["error"] = exc
 
-    thread = threading.Thread(target=work, name=f"tofprox-{what}", daemon=True)
-    thread.start()
-    thread.join(timeout_s)
+    thread = threading.Thread(
+        target=ur_rtde_call_hung_holding_the_gil__check_remote_control_and_pendant,
+        name=f"tofprox-{what}", daemon=True)
+    faulthandler.dump_traceback_later(timeout_s + GIL_WATCHDOG_GRACE_S, exit=True)
+    try:
+        thread.start()
+        thread.join(timeout_s)
+    finally:
+        faulthandler.cancel_dump_traceback_later()
     if thread.is_alive():
         raise RobotError(f"{what} did not return within {timeout_s:.1f} s (the controller "
                          "accepted the connection but never answered)",
