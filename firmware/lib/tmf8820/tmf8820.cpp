@@ -258,8 +258,10 @@ Status Tmf8820::calibrationFailed() {
 
 Status Tmf8820::loadCalibration(const uint8_t cal[kCalibrationBytes]) {
   if (measuring_) return Status::kWrongState;
-  // Load 0x19 first so the device's own page header stays (AMS-py writes `19 00 00 BC`, the
-  // read-back shows `19 xx BC 00`: UNCERTAIN which is right, so we never write the header).
+  // UNCERTAIN header (tmf8820.md §13), both readings handled: UW-drv writes the stored 192-byte
+  // page incl. its read-back header `19 xx BC 00`, AMS-py writes `19 00 00 BC` before the data;
+  // both put CID 0x19 at 0x20. We load 0x19 first (AN §4.2 order), so the device's own header
+  // (CID 0x19, as loadPage checked) is in place, and never write 0x20-0x23 ourselves.
   Status s = loadPage(cmd::kLoadFactoryCalib, page::kCidFactoryCalib);
   if (s != Status::kOk) return s;
   s = writeRegs(reg::kWindowData, cal, kCalibrationBytes);

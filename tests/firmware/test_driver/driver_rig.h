@@ -3,6 +3,7 @@
 // Test rig: the real driver on the emulated TMF8820 with one simulated clock.
 
 #include <map>
+#include <utility>
 #include <vector>
 
 #include "emulated_bus.h"
@@ -20,6 +21,22 @@ struct RecordingSink : tmf8820::HistogramSink {
     channels[channel] = v;
     order.push_back(channel);
     first_bin = first;
+  }
+};
+
+// Forwards to the emulated bus and records the register byte and length of every write.
+struct RecordingBus : tmf8820::I2cBus {
+  explicit RecordingBus(tmf8820emu::EmulatedBus& b) : inner(b) {}
+  tmf8820emu::EmulatedBus& inner;
+  std::vector<std::pair<uint8_t, uint8_t>> writes;  // (register, data bytes)
+  uint8_t maxTransferBytes() const override { return inner.maxTransferBytes(); }
+  tmf8820::I2cStatus write(uint8_t a, const uint8_t* d, uint8_t n) override {
+    writes.emplace_back(d[0], static_cast<uint8_t>(n - 1));
+    return inner.write(a, d, n);
+  }
+  tmf8820::I2cStatus read(uint8_t a, uint8_t* d, uint8_t n) override { return inner.read(a, d, n); }
+  tmf8820::I2cStatus writeThenRead(uint8_t a, const uint8_t* w, uint8_t wn, uint8_t* r, uint8_t rn) override {
+    return inner.writeThenRead(a, w, wn, r, rn);
   }
 };
 

@@ -3,8 +3,6 @@
 #include <doctest/doctest.h>
 
 #include <cstring>
-#include <utility>
-#include <vector>
 
 #include "driver_rig.h"
 
@@ -179,23 +177,6 @@ TEST_CASE("timeouts survive the 32-bit microsecond wrap-around") {
   CHECK(rig.drv.readMeasurement(rig.assembler, sink, nullptr, nullptr) == Status::kOk);
 }
 
-namespace {
-// Forwards to the emulated bus and records the register byte and length of every write.
-struct RecordingBus : tmf8820::I2cBus {
-  explicit RecordingBus(tmf8820emu::EmulatedBus& b) : inner(b) {}
-  tmf8820emu::EmulatedBus& inner;
-  std::vector<std::pair<uint8_t, uint8_t>> writes;  // (register, data bytes)
-  uint8_t maxTransferBytes() const override { return inner.maxTransferBytes(); }
-  tmf8820::I2cStatus write(uint8_t a, const uint8_t* d, uint8_t n) override {
-    writes.emplace_back(d[0], static_cast<uint8_t>(n - 1));
-    return inner.write(a, d, n);
-  }
-  tmf8820::I2cStatus read(uint8_t a, uint8_t* d, uint8_t n) override { return inner.read(a, d, n); }
-  tmf8820::I2cStatus writeThenRead(uint8_t a, const uint8_t* w, uint8_t wn, uint8_t* r, uint8_t rn) override {
-    return inner.writeThenRead(a, w, wn, r, rn);
-  }
-};
-}  // namespace
 
 TEST_CASE("a W_RAM frame goes out as the UW shim sends it: 31 data bytes per write, advanced address") {
   Rig rig;

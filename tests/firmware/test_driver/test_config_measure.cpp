@@ -74,7 +74,19 @@ TEST_CASE("factory calibration, read back, and restore after a power cycle") {
   rig.emu.powerOn();
   REQUIRE(rig.drv.begin(rig.image) == Status::kOk);
   CHECK_FALSE(rig.emu.hasCalibration());
-  REQUIRE(rig.drv.loadCalibration(cal) == Status::kOk);
+  // Restore = 0x19, data 0x24..0xDF, 0x15. The 4-byte header (UW writes `19 xx BC 00`, AMS-py
+  // `19 00 00 BC`) is never written: the 0x19 load leaves the device's own header in place.
+  RecordingBus rec(rig.bus);
+  tmf8820::Tmf8820 drv(rec, rig.clock);
+  REQUIRE(drv.loadCalibration(cal) == Status::kOk);
+  unsigned data_bytes = 0;
+  for (const auto& w : rec.writes) {
+    CHECK_FALSE((w.first >= 0x20 && w.first <= 0x23));
+    if (w.first >= 0x24 && w.first <= 0xDF) data_bytes += w.second;
+  }
+  CHECK(data_bytes == 188);
+  CHECK(rec.writes.front() == std::make_pair<uint8_t, uint8_t>(0x08, 1));  // 0x19 first
+  CHECK(rec.writes.back() == std::make_pair<uint8_t, uint8_t>(0x08, 1));   // 0x15 last
   CHECK(rig.emu.hasCalibration());
   CHECK(std::memcmp(cal, rig.emu.calibration(), sizeof(cal)) == 0);
 }
