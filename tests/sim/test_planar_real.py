@@ -73,6 +73,12 @@ def test_peak_positions_within_0p7_bin(planar):
     err = np.array([subpeak(r) - subpeak(s) for r, s in zip(z[sel], sim[sel])])
     print(f"peak error: max |Δ| = {np.abs(err).max():.2f} bin, RMS {np.sqrt(np.mean(err ** 2)):.2f}")
     assert np.abs(err).max() <= 0.7
+    # δ only removes a constant offset; the bins-per-metre slope is not fitted and must agree
+    # with the data's (the doc's 72.07 bin/m formula is itself within ≈1 % of the data).
+    slope_sim = np.polyfit(d[sel], [subpeak(h) for h in sim[sel]], 1)[0]
+    slope_real = np.polyfit(d[sel], [subpeak(h) for h in z[sel]], 1)[0]
+    print(f"peak slope: sim {slope_sim:.2f}, real {slope_real:.2f} bin/m")
+    assert slope_sim == pytest.approx(slope_real, rel=0.015)
 
 
 def test_fwhm_beyond_10cm(planar):
