@@ -114,7 +114,7 @@ def test_live_plot_needs_a_display(monkeypatch):
         LivePlot(None, None)
 
 
-@pytest.mark.parametrize("command", ["live", "calibrate"])
+@pytest.mark.parametrize("command", ["live", "calibrate", "stream"])
 def test_commands_pass_the_configured_connect_timeout(tmp_path, monkeypatch, command):
     """[robot].connect_timeout_s reaches the UR backend (it bounds every connect attempt)."""
     import argparse
@@ -141,7 +141,7 @@ def test_commands_pass_the_configured_connect_timeout(tmp_path, monkeypatch, com
     mod = importlib.import_module(f"tofprox.commands.{command}")
     args = argparse.Namespace(config=cfg, model=None, robot=None, sensor=None, calibration=None,
                               n_frames=None, seed=None, out=None, record=None, plot=False,
-                              max_frames=None)
+                              max_frames=None, port=None, channel=None)
     with pytest.raises(Stop):
         mod.run(args)
     assert seen["connect_timeout_s"] == 1.5

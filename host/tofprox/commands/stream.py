@@ -43,8 +43,8 @@ def run(args: argparse.Namespace) -> int:
     spec = s.get("sensor.spec", flag="port", required=True)
     robot_spec = s.get("robot.spec", flag="robot") if args.robot or args.record else None
     cfg = sensor_config(s)
-    with open_backends(robot_spec, spec, **sim_options(s),
-                       control=False) as b:
+    with open_backends(robot_spec, spec, **sim_options(s), control=False,
+                       connect_timeout_s=float(s.get("robot.connect_timeout_s", 5.0))) as b:
         info = b.sensor.hello()
         b.sensor.configure(cfg)
         channel = int(s.get("sensor.channel", 5))
