@@ -392,8 +392,11 @@ def run_sweep(plan: SweepPlan, robot: Robot, sensor: Sensor, store, clock: Clock
             bar.update(1)
             if on_pose is not None:
                 on_pose(i)
-    except KeyboardInterrupt:
-        robot.stop()  # Ctrl-C mid-move: do not leave the arm coasting to the old target
+    except KeyboardInterrupt as exc:
+        try:
+            robot.stop()  # Ctrl-C between moves: make sure nothing keeps moving
+        except RobotError as stop_exc:  # keep the Ctrl-C; say that stopping failed
+            exc.add_note(f"stopping the robot failed: {stop_exc.message}")
         raise
     finally:
         bar.close()

@@ -179,3 +179,22 @@ def _ready_until_second_call(robot):
             inner()
 
     return check_ready
+
+
+def test_ctrl_c_is_not_masked_when_stopping_fails(tmp_path):
+    plan, b, store = setup(tmp_path)
+
+    class CtrlC(FailingRobot):
+        def move_to(self, q, speed, accel):
+            self.n += 1
+            if self.n == 2:
+                raise KeyboardInterrupt
+            self.inner.move_to(q, speed, accel)
+
+        def stop(self):
+            raise RobotError("stopJ failed: lost connection")
+
+    with pytest.raises(KeyboardInterrupt) as exc:
+        run_sweep(plan, CtrlC(b.robot, 0), b.sensor, store, b.clock, progress=False)
+    assert "stopping the robot failed: stopJ failed" in exc.value.__notes__[0]
+    assert store.completed() == set(plan.order[:1])
