@@ -13,10 +13,11 @@ median stops at the wrong plateau in half of real histograms, sensor-model.md §
    ``[min_j (h_(j+m-1)) - r, max_j h_(j) + r]`` over the sorted runs j with
    ``h_(j+m-1) - h_(j) < 2r``; the interval is intersected over r = σ, 2σ, 3σ and with
    [min h, max h] (the maximum of a sum of Gaussians lies in the data's hull).
-3. A grid of step σ/4 over that interval. The three sampled local maxima with the highest
-   parabola-interpolated value each bracket a local maximum of f within +-1 step; each bracket
-   is searched by golden section (robust where f is flat or convex), polished by two Newton
-   steps on f', and the highest result (or grid point) is the mode.
+3. A grid over that interval (step σ/2 in the batch path, σ/4 in :func:`kde_mode_1d`). The
+   three sampled local maxima with the highest parabola-interpolated value each bracket a local
+   maximum of f within +-1 step; each bracket is searched by golden section (robust where f is
+   flat or convex; six steps), polished by two Newton steps on f', and the highest result (or
+   grid point) is the mode. The single-frame path resolves the brackets with nested grids.
 
 The density is evaluated in float32 on values shifted to the search interval (far-away bins
 contribute exactly 0 either way); the result agrees with a brute-force 0.001-count grid search to
@@ -179,7 +180,7 @@ def _grid_refine(v: np.ndarray, lo: np.ndarray, hi: np.ndarray, size: int, step:
 
     # The best few sampled local maxima, ranked by their parabola-interpolated height; each
     # brackets a local maximum of f within +-1 grid step: f(g) >= f(g - step), f(g + step).
-    g = _best_peaks(x_rel, f, _N_REFINE)
+    g, f_g = _best_peaks(x_rel, f, _N_REFINE)
 
     # Golden-section search in each bracket (keeps a point higher than both ends, so it
     # converges to a local maximum even where f is flat or convex), then two Newton steps.
@@ -218,15 +219,16 @@ def _grid_refine(v: np.ndarray, lo: np.ndarray, hi: np.ndarray, size: int, step:
         curv = s0 - s2 * inv_s2                      # -f''·σ² (> 0 where f is concave)
         step_n = np.where(curv > 0, s1 / np.where(curv > 0, curv, np.float32(1.0)), np.float32(0.0))
         x = np.minimum(np.maximum(x + step_n, a), b)
-    x0 = g
-    cands = np.concatenate([x, x0], axis=1)
-    f_c = _density32(cands, v_rel, inv2s2)
+    cands = np.concatenate([x, g], axis=1)
+    f_c = np.concatenate([_density32(x, v_rel, inv2s2), f_g], axis=1)   # f at g: from the grid
     best = cands[np.arange(rows), np.argmax(f_c, axis=1)]
     return lo + best.astype(np.float64)
 
 
-def _best_peaks(x: np.ndarray, f: np.ndarray, k: int) -> np.ndarray:
+def _best_peaks(x: np.ndarray, f: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
     """The k sampled local maxima of f (N, G) with the highest parabola-interpolated peak value.
+
+    Returns their positions and sampled values, both (N, k).
 
     Edges count as local maxima when they are at least as high as their one neighbour. Rows with
     fewer than k local maxima repeat their best sample.
@@ -247,7 +249,7 @@ def _best_peaks(x: np.ndarray, f: np.ndarray, k: int) -> np.ndarray:
     cand = np.argpartition(-score, k - 1, axis=1)[:, :k]
     r = np.arange(rows)[:, None]
     cand = np.where(np.isfinite(score[r, cand]), cand, np.argmax(f, axis=1)[:, None])
-    return x[r, cand]
+    return x[r, cand], f[r, cand]
 
 
 _ARANGE = np.arange(4096, dtype=np.float64)
