@@ -13,7 +13,8 @@ a quarter of them with an object.
   [min h - 3σ, median h + 3σ] (sensor-model.md §9), Delaunay.find_simplex + barycentric weights
   (scipy, "QJ"), then Python loops over bins for the likelihood, flags and segments.
 
-Runs on one core (BLAS/OpenMP threads pinned to 1). Usage:
+Runs on one core (BLAS/OpenMP threads pinned to 1); every figure is the best of several passes
+(the machine may be shared). Usage:
     .venv/bin/python tools/bench_method.py [--frames 20000] [--seed 0]
 """
 
@@ -112,8 +113,12 @@ class NaiveDetector:
         return best
 
 
-def _time_per_call(fn, args_list, repeat: int = 3) -> float:
-    """Median over ``repeat`` passes of the mean time per call, in s."""
+def _time_per_call(fn, args_list, repeat: int = 5) -> float:
+    """Best over ``repeat`` passes of the mean time per call, in s.
+
+    The minimum, not the median: on a shared machine the least-disturbed pass is the estimate of
+    the code's own cost (every row of the table, the naive baseline too, is timed the same way).
+    """
     times = []
     for _ in range(repeat):
         t = time.perf_counter()
@@ -152,14 +157,10 @@ def main() -> int:
 
     single = _time_per_call(det.detect, [(H[i], Q[i]) for i in range(args.single)])
     det.detect(H[:1000], Q[:1000])                                     # warm-up
-    t = time.perf_counter()
-    det.detect(H, Q)
-    batch = (time.perf_counter() - t) / len(H)
-    t = time.perf_counter()
-    raw_det.detect(H, Q)
-    raw_batch = (time.perf_counter() - t) / len(H)
+    batch = _time_per_call(det.detect, [(H, Q)], repeat=3) / len(H)
+    raw_batch = _time_per_call(raw_det.detect, [(H, Q)], repeat=3) / len(H)
     raw_single = _time_per_call(raw_det.detect, [(H[i], Q[i]) for i in range(args.single)])
-    naive_t = _time_per_call(naive.detect, [(H[i], Q[i]) for i in range(n_chk)], repeat=1)
+    naive_t = _time_per_call(naive.detect, [(H[i], Q[i]) for i in range(n_chk)], repeat=3)
 
     print(f"{'implementation':<44}{'per frame':>14}{'frames/s':>14}")
     rows = [("ours, single frame (detect(hist, q))", single),
