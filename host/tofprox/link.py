@@ -181,7 +181,10 @@ class SerialLink:
         while not self._queue:
             if deadline is not None and time.monotonic() >= deadline:
                 return None
+            reconnects_before, t_poll = self.reconnects, time.monotonic()
             self._poll()
+            if deadline is not None and self.reconnects != reconnects_before:
+                deadline += time.monotonic() - t_poll  # the time unplugged does not count
         return self._queue.popleft()
 
     def messages(self, idle_timeout_s: float | None = None) -> Iterator[Message]:

@@ -186,12 +186,6 @@ def test_device_that_never_comes_back_raises(tmp_path):
     assert events and "disconnected" in events[0]
 
 
-@pytest.mark.xfail(strict=True, raises=DeviceError, reason=(
-    "product bug in tofprox/link.py: receive() documents that time spent waiting for an unplugged "
-    "device is not counted in timeout_s, but its deadline is not extended after _recover(), so the "
-    "call that reconnects returns None and messages(idle_timeout_s) raises 'no message from the "
-    "device' right after a successful reconnect when the unplug lasted longer than the idle timeout. "
-    "Remove the marker when fixed."))
 def test_idle_timeout_does_not_count_the_time_unplugged(tmp_path):
     dev_path = tmp_path / "ttyTOF"
     first = PtyPair()
