@@ -86,9 +86,6 @@ def test_malformed_files_are_reported_with_the_path(tmp_path, content, words):
     assert str(path) in str(err.value)
 
 
-@pytest.mark.xfail(strict=True, raises=json.JSONDecodeError, reason=(
-    "product bug: load_uw_json calls json.load outside its try, so a file that is not JSON raises a "
-    "bare JSONDecodeError instead of a ConfigError naming the file. Remove the marker when fixed."))
 def test_a_file_that_is_not_json_is_a_config_error(tmp_path):
     path = tmp_path / "garbled.json"
     path.write_text('[{"hists": [1, 2')

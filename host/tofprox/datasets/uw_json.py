@@ -81,7 +81,11 @@ def load_uw_json(path: str | Path) -> UWCaptures:
         raise ConfigError(f"no UW capture file at {path}",
                           "pass the path of a JSON list of captures (e.g. LCSPCData real/*/*.json)")
     with path.open() as fh:
-        records = json.load(fh)
+        try:
+            records = json.load(fh)
+        except json.JSONDecodeError as exc:
+            raise ConfigError(f"{path}: not valid JSON ({exc})",
+                              "pass a UW capture file: a JSON list of capture records") from exc
     if not isinstance(records, list) or not records:
         raise ConfigError(f"{path}: expected a non-empty JSON list of capture records")
     try:
