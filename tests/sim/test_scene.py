@@ -66,10 +66,6 @@ def test_ground_truth_is_the_closest_point_of_the_object():
         place_on_link(finger(), 0.1, -0.01)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "product bug in tofprox/sim/objects.py place_on_link: the check `distance <= 0 or proximity < 0` "
-    "is False for NaN, so NaN (and inf) are accepted and give a NaN pose and an inf ground truth "
-    "instead of a ValueError. Remove the marker when fixed."))
 @pytest.mark.parametrize("distance, proximity", [(float("nan"), 0.0), (0.1, float("nan")),
                                                  (float("inf"), 0.0)])
 def test_non_finite_placement_is_refused(distance, proximity):

@@ -131,8 +131,8 @@ def place_on_link(obj: SceneObject, distance: float, proximity: float, lateral: 
     """
     if mount.link != "forearm_link":
         raise ValueError(f"place_on_link works for forearm mounts, not {mount.link!r}")
-    if distance <= 0 or proximity < 0:
-        raise ValueError(f"need distance > 0 and proximity ≥ 0 (m), got {distance}, {proximity}")
+    if not (np.isfinite(distance) and np.isfinite(proximity)) or distance <= 0 or proximity < 0:
+        raise ValueError(f"need finite distance > 0 and proximity ≥ 0 (m), got {distance}, {proximity}")
     e = mount.radial
     side = np.cross(e, [1.0, 0.0, 0.0])  # across the link, completes (x, side, e) right-handed
     pose = np.eye(4)
