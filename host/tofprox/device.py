@@ -208,8 +208,14 @@ class SerialSensor:
                           sensor_serial=int(h.sensor_serial), boot_counter=int(h.boot_counter))
 
     def configure(self, config: SensorConfig) -> None:
-        """Send CONFIGURE and wait for ACK; a NACK raises naming the reason (and field)."""
+        """Send CONFIGURE and wait for ACK; a NACK raises naming the reason (and field).
+
+        Values outside the protocol's limits are refused here, before anything is sent.
+        """
+        from tofprox.config_limits import check_sensor_config
         from tofprox.protocol import Configure, RangeMode
+
+        check_sensor_config(config)
 
         msg = Configure(period_ms=config.period_ms, kilo_iterations=config.kilo_iterations,
                         spad_map=config.spad_map,

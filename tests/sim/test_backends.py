@@ -196,11 +196,6 @@ def _configure_limits():
     return cases
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "product gap in tofprox/sim/sensor.py SimSensor.configure: it accepts CONFIGURE values the "
-    "spec's limits (protocol/spec.yaml, enforced by the firmware with NACK BAD_CONFIG_VALUE) refuse: "
-    "period_ms 0 and 10001, kilo_iterations 9, i2c_khz 9 and 1001, so code tried on the simulator "
-    "can fail on the device. Remove the marker when fixed."))
 def test_sim_refuses_every_configure_value_the_device_would(rig):
     sensor = rig[3]
     cases = _configure_limits()

@@ -15,6 +15,7 @@ from typing import Iterator
 import numpy as np
 
 from tofprox.errors import ConfigError
+from tofprox.config_limits import check_sensor_config
 from tofprox.interfaces import N_BINS, DeviceInfo, Frame, SensorConfig
 from tofprox.sim.clock import SimClock
 from tofprox.sim.device_info import SIM_BOARD, SIM_FIRMWARE_VERSION, SIM_SENSOR_APP_VERSION, protocol_identity
@@ -94,7 +95,11 @@ class SimSensor:
                           SIM_SENSOR_APP_VERSION, self.serial, self.boot_counter)
 
     def configure(self, config: SensorConfig) -> None:
-        """Validate and apply a configuration (from the next measurement on)."""
+        """Validate and apply a configuration (from the next measurement on).
+
+        What the simulator does not model is refused, and so is any value outside the
+        protocol's CONFIGURE limits, as the firmware would refuse it.
+        """
         if not (0 <= config.first_bin <= config.last_bin < N_BINS):
             raise ConfigError(f"bin range {config.first_bin}..{config.last_bin} is not inside 0..{N_BINS - 1}",
                               "use 0 ≤ first_bin ≤ last_bin ≤ 127 (the paper uses 1..80)")
@@ -102,14 +107,17 @@ class SimSensor:
             raise ConfigError(f"channel mask 0x{config.channel_mask:x} selects no valid channel",
                               "set bits 0..9 (bit 0 = reference, bit 5 = detection zone)")
         if not (1 <= config.kilo_iterations <= 65535):
-            raise ConfigError(f"kilo_iterations {config.kilo_iterations} outside 1..65535")
+            raise ConfigError(f"kilo_iterations {config.kilo_iterations} outside 1..65535",
+                              "use 10..65535 (the paper uses 4000)")
         if not config.short_range:
             raise ConfigError("the simulator models short-range mode only", "set short_range = true")
         if config.spad_map != 1:
             raise ConfigError(f"SPAD map {config.spad_map} is not simulated",
                               "use spad_map = 1 (channel 5 carries the 10°-diagonal detection zone)")
         if config.period_ms < 0:
-            raise ConfigError(f"period_ms must be ≥ 0, got {config.period_ms}")
+            raise ConfigError(f"period_ms must be ≥ 0, got {config.period_ms}",
+                              "use 1..10000 ms (1 = as fast as the iterations allow)")
+        check_sensor_config(config)
         self.config = config
 
     def set_ambient(self, preset) -> None:
