@@ -65,20 +65,15 @@ def test_config_errors_name_key_and_fix(raw, words):
         assert w in text
 
 
-_NO_FIX = pytest.mark.xfail(strict=True, reason=(
-    "product gap in tofprox/evaluate/config.py: this ConfigError names the problem but gives no fix "
-    "(hint is None), against the house rule 'clear errors naming problem + fix'. Remove when fixed."))
-
-
 @pytest.mark.parametrize("raw", [
     {"method": {"tt": 1}}, {"method": {"t": 0}}, {"roc": {"t_values": [0.1, 1.5]}},
-    pytest.param({"method": {"c": 2.5}}, marks=_NO_FIX),
+    {"method": {"c": 2.5}},
     {"method": {"interpolation": "cubic"}}, {"scene": {"ambient": "sunlight"}}, {"preset": "medium"},
     {"method": 3},
-    pytest.param({"reference": {"count": [12, 16]}}, marks=_NO_FIX),
+    {"reference": {"count": [12, 16]}},
     {"self_detection": {"subsample": [2, 3]}}, {"self_detection": {"subsample": [1, 20]}},
     {"true_positive": {"conditions": [["brick", 0.0]]}},
-    pytest.param({"true_positive": {"distance_cm": [28.0, 1.0]}}, marks=_NO_FIX),
+    {"true_positive": {"distance_cm": [28.0, 1.0]}},
     {"nlos": {"proximities_cm": [7.0]}}, {"experiments": {"run": ["everything"]}},
 ], ids=lambda raw: next(iter(raw)))
 def test_every_config_error_carries_a_fix(raw):

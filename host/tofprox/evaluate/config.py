@@ -174,7 +174,8 @@ def _num(d: Mapping[str, Any], key: str, where: str, lo: float | None = None,
     ok_type = isinstance(value, int) if integer else isinstance(value, (int, float))
     if isinstance(value, bool) or not ok_type:
         kind = "an integer" if integer else "a number"
-        raise ConfigError(f"'{where}.{key}' must be {kind}, got {value!r}")
+        raise ConfigError(f"'{where}.{key}' must be {kind}, got {value!r}",
+                          f"write {kind} for '{where}.{key}' (see configs/eval.toml)")
     below = lo is not None and (value <= lo if lo_open else value < lo)
     if below or (hi is not None and value > hi) or value != value:
         bracket = "(" if lo_open else "["
@@ -188,9 +189,11 @@ def _num_list(d: Mapping[str, Any], key: str, where: str, length: int | None = N
               integer: bool = False, lo_open: bool = False) -> list:
     values = d[key]
     if not isinstance(values, list) or not values:
-        raise ConfigError(f"'{where}.{key}' must be a non-empty list, got {values!r}")
+        raise ConfigError(f"'{where}.{key}' must be a non-empty list, got {values!r}",
+                          f"write '{where}.{key}' as a TOML array, e.g. [1, 2]")
     if length is not None and len(values) != length:
-        raise ConfigError(f"'{where}.{key}' must have {length} entries, got {len(values)}")
+        raise ConfigError(f"'{where}.{key}' must have {length} entries, got {len(values)}",
+                          f"give one entry per sampled joint ({length} values)")
     tmp = {key: None}
     for v in values:
         tmp[key] = v
@@ -212,7 +215,8 @@ def _validate(cfg: dict[str, Any]) -> None:
     _num_list(scene, "home_deg", "scene", 6, -360, 360)
     _choice(scene["ambient"], AMBIENT_PRESETS, "scene.ambient")
     if not isinstance(scene["three_bounce"], bool):
-        raise ConfigError("'scene.three_bounce' must be true or false")
+        raise ConfigError("'scene.three_bounce' must be true or false",
+                          "write three_bounce = true or three_bounce = false")
     _choice(scene["finish"], ("taped", "bare"), "scene.finish")
     _num(scene, "nlos_gain", "scene", 0, 10)
     _num(scene, "n_side", "scene", 2, 128, integer=True)
@@ -220,7 +224,8 @@ def _validate(cfg: dict[str, Any]) -> None:
     joints = _num_list(ref, "joints", "reference", None, 0, 5, integer=True)
     n = len(joints)
     if len(set(joints)) != n:
-        raise ConfigError(f"'reference.joints' has repeated joints: {joints}")
+        raise ConfigError(f"'reference.joints' has repeated joints: {joints}",
+                          "list each sampled joint once, e.g. [4, 5, 6]")
     _num_list(ref, "start_deg", "reference", n, -360, 360)
     _num_list(ref, "step_deg", "reference", n, 0.01, 360)
     _num_list(ref, "count", "reference", n, 2, 1000, integer=True)
@@ -242,21 +247,25 @@ def _validate(cfg: dict[str, Any]) -> None:
                               f"values on some joint of {ref['count']}",
                               "use smaller factors or a larger reference grid")
     if not isinstance(sd["interpolations"], list) or not sd["interpolations"]:
-        raise ConfigError("'self_detection.interpolations' must be a non-empty list")
+        raise ConfigError("'self_detection.interpolations' must be a non-empty list",
+                          'use e.g. interpolations = ["kuhn", "nearest"]')
     for i in sd["interpolations"]:
         _choice(i, ("kuhn", "delaunay", "nearest"), "self_detection.interpolations")
     tp = cfg["true_positive"]
     _num(tp, "n_captures", "true_positive", 1, 10**6, integer=True)
     lo, hi = _num_list(tp, "distance_cm", "true_positive", 2, 0.1, 90)
     if lo >= hi:
-        raise ConfigError(f"'true_positive.distance_cm' = {[lo, hi]} must be [low, high], low < high")
+        raise ConfigError(f"'true_positive.distance_cm' = {[lo, hi]} must be [low, high], low < high",
+                          "write the range low first, e.g. distance_cm = [1.0, 28.0]")
     _num(tp, "distance_bin_cm", "true_positive", 0.1, 90)
     conds = tp["conditions"]
     if not isinstance(conds, list) or not conds:
-        raise ConfigError("'true_positive.conditions' must be a non-empty list of [object, cm]")
+        raise ConfigError("'true_positive.conditions' must be a non-empty list of [object, cm]",
+                          'use e.g. conditions = [["finger", 0.0], ["foam_4cm", 1.0]]')
     for c in conds:
         if not (isinstance(c, list) and len(c) == 2):
-            raise ConfigError(f"'true_positive.conditions' entry {c!r} must be [object, proximity_cm]")
+            raise ConfigError(f"'true_positive.conditions' entry {c!r} must be [object, proximity_cm]",
+                              'write each entry as ["object", proximity_cm], e.g. ["foam_2cm", 1.0]')
         _choice(c[0], OBJECT_KINDS, "true_positive.conditions object")
         _num({"p": c[1]}, "p", "true_positive.conditions proximity_cm", 0, 20)
     _num(cfg["distance"], "baseline_blind_spot_cm", "distance", 0, 90)
