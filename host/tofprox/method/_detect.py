@@ -11,22 +11,25 @@ A joint state outside the sampled range gives ``out_of_range=True`` and no resul
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import NamedTuple
 
 import numpy as np
 
 from tofprox.errors import ConfigError
 from tofprox.method._calibration import Calibration
-from tofprox.method._interpolate import blend
+from tofprox.method._interpolate import blend_into
 from tofprox.method._model import ReferenceModel
 from tofprox.method._params import N_BINS, DetectionParams
 from tofprox.method._peaks import subbin_peaks
 from tofprox.method._preprocess import kde_mode_1d, remove_ambient
-from tofprox.method._validate import InvalidInputError, as_histograms, as_joint_states
+from tofprox.method._validate import (InvalidInputError, as_histogram, as_histograms,
+                                      as_joint_states, joint_state_values)
 
-__all__ = ["Segment", "Detection", "DetectionBatch", "Detector"]
+__all__ = ["Segment", "SegmentTable", "Detection", "DetectionBatch", "Detector"]
 
-_FALSE = np.zeros(1, dtype=bool)
+#: Rows per block of the batch likelihood: the block's temporaries (~0.5 MB) stay in L2 cache.
+_BLOCK_ROWS = 256
 
 
 class Segment(NamedTuple):
@@ -63,6 +66,35 @@ class Detection:
         return self.distance_m is not None
 
 
+class SegmentTable(NamedTuple):
+    """All segments of a batch as flat (K,) arrays, grouped by row, nearest first within a row.
+
+    ``row`` is the frame index; bins are absolute (inclusive); ``distance_m`` in m;
+    ``peak_position`` the sub-bin peak (== ``peak_bin`` when subbin_peak="none").
+    """
+
+    row: np.ndarray            # (K,) intp
+    first_bin: np.ndarray      # (K,) intp
+    last_bin: np.ndarray       # (K,) intp
+    peak_bin: np.ndarray       # (K,) intp
+    distance_m: np.ndarray     # (K,) float64
+    peak_position: np.ndarray  # (K,) float64
+
+    def per_frame(self, n: int) -> list[tuple[Segment, ...]]:
+        """The n-frame list of :class:`Segment` tuples (empty tuple where a frame has none)."""
+        out: list = [()] * n
+        cols = [a.tolist() for a in self[1:]]
+        segs = [Segment(*fields) for fields in zip(*cols)]
+        rows = self.row.tolist()
+        k = 0
+        while k < len(rows):
+            r, k0 = rows[k], k
+            while k < len(rows) and rows[k] == r:
+                k += 1
+            out[r] = tuple(segs[k0:k])
+        return out
+
+
 @dataclass(frozen=True)
 class DetectionBatch:
     """Results for N frames as arrays (index it for a :class:`Detection`).
@@ -72,18 +104,24 @@ class DetectionBatch:
     distance_m : (N,) closest distance in m, NaN where nothing was detected or out of range.
     out_of_range : (N,) bool.
     p : (N, b) per-bin likelihoods (NaN rows where out of range).
-    segments : N tuples of :class:`Segment`, nearest first.
+    segment_table : every segment of the batch as flat arrays (:class:`SegmentTable`).
     first_bin : absolute bin of ``p[:, 0]``.
+    segments : N tuples of :class:`Segment`, nearest first (built from ``segment_table`` on
+        first use, so callers that need only ``distance_m``/``p`` do not pay for N tuples).
     """
 
     distance_m: np.ndarray
     out_of_range: np.ndarray
     p: np.ndarray
-    segments: list
+    segment_table: SegmentTable
     first_bin: int
 
     def __len__(self) -> int:
         return len(self.distance_m)
+
+    @cached_property
+    def segments(self) -> list[tuple[Segment, ...]]:
+        return self.segment_table.per_frame(len(self))
 
     def __getitem__(self, i: int) -> Detection:
         d = self.distance_m[i]
@@ -139,11 +177,21 @@ class Detector:
         t0, t1 = params.detection_bins
         self._first = t0
         self._cols = slice(t0 - w0, t1 - w0 + 1)
-        self._M = np.ascontiguousarray(model.M[:, self._cols])
-        self._V = np.ascontiguousarray(model.V[:, self._cols])
+        self._b = t1 - t0 + 1
         scale = model.scale_counts if params.preprocess else 1.0
         self.variance_floor = params.variance_floor_counts2 / (scale * scale)
+        # Mean and -2 x variance side by side, so one gather blends both; the factor -2 (exact in
+        # binary) turns p = exp(-d² / (2 max(V, floor))) into exp(d² / min(-2V, -2 floor)).
+        self._MV = np.ascontiguousarray(np.concatenate(
+            [model.M[:, self._cols], -2.0 * model.V[:, self._cols]], axis=1), dtype=np.float64)
+        self._neg2_floor = -2.0 * self.variance_floor
+        # 0-d arrays: numpy ufuncs take them faster than Python floats (single-frame path).
+        self._neg2_floor_0d = np.array(self._neg2_floor)
+        self._t_0d = np.array(float(params.t))
         self._h_calib = None if self.calibration is None else self.calibration.h_calib
+        # The calibration offset over the preprocessing window (the only bins that are used).
+        self._calib_w = None if self._h_calib is None else np.ascontiguousarray(
+            np.asarray(self._h_calib, dtype=np.float64)[params.window[0]:params.window[1] + 1])
 
     # --------------------------------------------------------------------- public
     def detect(self, hist, q, boot_counter: int | None = None) -> Detection | DetectionBatch:
@@ -154,10 +202,20 @@ class Detector:
         """
         if self.calibration is not None:
             self.calibration.check_boot(boot_counter)
-        H, single = as_histograms(hist, N_BINS)
-        Q, q_single = as_joint_states(q, self.model.joint_indices, n_rows=len(H))
-        if single and q_single:
-            return self._detect_one(H[0], Q)
+        joints = self.model.joint_indices
+        h = as_histogram(hist, N_BINS)
+        if h is not None:                                   # one frame
+            if self._locate_one is not None:
+                qv = joint_state_values(q, joints)
+                if qv is not None:
+                    return self._detect_one(h, self._locate_one(qv))
+            Q, q_single = as_joint_states(q, joints, n_rows=1)
+            if not q_single:
+                return self._detect_batch(h[None, :], Q)
+            vertices, weights, inside = self._interp.locate(Q)
+            return self._detect_one(h, (vertices[0], weights[0]) if inside[0] else None)
+        H, _ = as_histograms(hist, N_BINS)
+        Q, _ = as_joint_states(q, joints, n_rows=len(H))
         return self._detect_batch(H, Q)
 
     def likelihood(self, hist, q) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -168,35 +226,79 @@ class Detector:
         H, _ = as_histograms(hist, N_BINS)
         Q, _ = as_joint_states(q, self.model.joint_indices, n_rows=len(H))
         X = self._process(H)
-        p, inside = self._p(X[:, self._cols], Q)
+        p, inside, _ = self._p(X[:, self._cols], Q, runs=False)
         return p, X[:, self._cols], inside
 
     # --------------------------------------------------------------------- steps
     def _process(self, H: np.ndarray) -> np.ndarray:
         """Calibrate, cut to the window, remove ambient and normalise: (N, w)."""
-        if self._h_calib is not None:
-            H = H + self._h_calib
         w0, w1 = self.params.window
         X = H[:, w0:w1 + 1]
+        if self._calib_w is not None:
+            X = X + self._calib_w
         if self.params.preprocess:
             X = remove_ambient(X, self.params.kde_sigma)[0]
         return X
 
-    def _p(self, T: np.ndarray, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        vertices, weights, inside = self._interp.locate(Q)
-        mu = blend(self._M, vertices, weights)
-        var = np.maximum(blend(self._V, vertices, weights), self.variance_floor)
-        d = T - mu
-        p = np.exp(-(d * d) / (2.0 * var))
-        p[~inside] = np.nan
-        return p, inside
+    def _p(self, T: np.ndarray, Q: np.ndarray, runs: bool) -> tuple[np.ndarray, np.ndarray, tuple | None]:
+        """``(p (N, b), inside (N,), runs)``, computed in blocks of rows that stay in cache.
 
-    def _detect_one(self, h: np.ndarray, q: np.ndarray) -> Detection:
-        """Single-frame fast path: the same steps as the batch, with few numpy calls."""
-        if self._h_calib is not None:
-            h = h + self._h_calib
+        With ``runs``, also the flagged runs ``(row, start, end)`` (columns of T, end exclusive)
+        of >= c bins, found per block while the block's p is still in cache.
+        """
+        vertices, weights, inside = self._interp.locate(Q)
+        n, b = T.shape
+        p = np.empty((n, b))
+        rows_blk = max(1, min(n, _BLOCK_ROWS))
+        mv = np.empty((rows_blk, 2 * b))
+        work = np.empty((rows_blk, 2 * b))
+        flags = np.zeros((rows_blk, b + 2), dtype=bool)     # False padding on both sides
+        edges = np.empty((rows_blk, b + 1), dtype=bool)
+        found_r, found_c = [], []
+        t, neg2_floor = self.params.t, self._neg2_floor
+        for r0 in range(0, n, rows_blk):
+            r1 = min(n, r0 + rows_blk)
+            k = r1 - r0
+            acc = blend_into(self._MV, vertices[r0:r1], weights[r0:r1], mv[:k], work[:k])
+            d = p[r0:r1]
+            np.subtract(T[r0:r1], acc[:, :b], out=d)
+            np.multiply(d, d, out=d)
+            neg2_var = np.minimum(acc[:, b:], neg2_floor, out=acc[:, b:])
+            np.divide(d, neg2_var, out=d)
+            np.exp(d, out=d)
+            if runs:
+                np.less(d, t, out=flags[:k, 1:-1])
+                np.not_equal(flags[:k, 1:], flags[:k, :-1], out=edges[:k])
+                r, c = np.nonzero(edges[:k])
+                if len(r):
+                    found_r.append(r + r0)
+                    found_c.append(c)
+        all_inside = bool(inside.all())
+        if not all_inside:
+            p[~inside] = np.nan
+        if not runs:
+            return p, inside, None
+        if not found_r:
+            empty = np.zeros(0, dtype=np.intp)
+            return p, inside, (empty, empty, empty)
+        r = np.concatenate(found_r)
+        c = np.concatenate(found_c)
+        # Each row starts and ends unflagged, so its edges alternate: run start, run end.
+        rows, starts, ends = r[0::2], c[0::2], c[1::2]
+        keep = (ends - starts) >= self.params.c
+        if not all_inside:
+            keep &= inside[rows]
+        return p, inside, (rows[keep], starts[keep], ends[keep])
+
+    def _detect_one(self, h: np.ndarray, found: tuple | None) -> Detection:
+        """Single-frame fast path: the same steps as the batch, with few numpy calls.
+
+        ``found`` is ``(vertices, weights)`` of q, or None when q is out of range.
+        """
         w0, w1 = self.params.window
         x = h[w0:w1 + 1]
+        if self._calib_w is not None:
+            x = x + self._calib_w
         if self.params.preprocess:
             x = x - kde_mode_1d(x, self.params.kde_sigma)
             l1 = float(np.abs(x).sum())
@@ -205,78 +307,86 @@ class Detector:
                                         "check the sensor output, or disable preprocessing")
             x = x / l1
         t = x[self._cols]
-        if self._locate_one is not None:
-            found = self._locate_one(q[0])
-        else:
-            vertices, weights, inside = self._interp.locate(q)
-            found = (vertices[0], weights[0]) if inside[0] else None
         if found is None:
-            return Detection(None, (), np.full(t.size, np.nan), self._first, True)
+            return Detection(None, (), np.full(self._b, np.nan), self._first, True)
         vertices, w = found
-        mu = w @ self._M[vertices]
-        var = np.maximum(w @ self._V[vertices], self.variance_floor)
-        d = t - mu
-        p = np.exp(-(d * d) / (2.0 * var))
-        flags = p < self.params.t
-        if not flags.any():
+        b = self._b
+        mv = w @ self._MV.take(vertices, axis=0)        # (2b,): mean, then -2 x variance
+        p = np.subtract(t, mv[:b])
+        np.multiply(p, p, out=p)
+        np.divide(p, np.minimum(mv[b:], self._neg2_floor_0d), out=p)
+        np.exp(p, out=p)
+        if not p[p.argmin()] < self.params.t:       # nothing flagged (argmin: cheaper than any())
             return Detection(None, (), p, self._first, False)
-        return Detection(*self._segments_one(x, t, flags), p, self._first, False)
+        return Detection(*self._segments_one(x, t, p), p, self._first, False)
 
-    def _segments_one(self, x: np.ndarray, t: np.ndarray, flags: np.ndarray) -> tuple[float | None, tuple]:
+    def _segments_one(self, x: np.ndarray, t: np.ndarray, p: np.ndarray) -> tuple[float | None, tuple]:
         """``(closest distance, segments nearest first)`` of one frame (same rules as the batch)."""
-        edges = np.flatnonzero(np.diff(np.concatenate((_FALSE, flags, _FALSE)).view(np.int8))).tolist()
-        found = [(s, e) for s, e in zip(edges[0::2], edges[1::2]) if e - s >= self.params.c]
+        flagged = np.less(p, self._t_0d).nonzero()[0].tolist()
+        c = self.params.c
+        found = []
+        start = prev = flagged[0]
+        for i in flagged[1:]:
+            if i != prev + 1:
+                if prev + 1 - start >= c:
+                    found.append((start, prev + 1))
+                start = i
+            prev = i
+        if prev + 1 - start >= c:
+            found.append((start, prev + 1))
         if not found:
             return None, ()
         peaks = [int(t[s:e].argmax()) + s for s, e in found]
-        w_off = self._cols.start or 0
+        first = self._first
         if self.params.subbin_peak == "none":
-            pos = [float(pc + self._first) for pc in peaks]
+            pos = [float(pc + first) for pc in peaks]
         else:
+            w_off = self._cols.start or 0
             w_cols = np.array(peaks) + w_off
             pos = (subbin_peaks(x[None, :], np.zeros(len(peaks), dtype=np.intp), w_cols,
-                                self.params.subbin_peak) - w_off + self._first).tolist()
+                                self.params.subbin_peak) - w_off + first).tolist()
         to_m = self.params.bin_to_distance.distance_m
-        segs = sorted((Segment(s + self._first, e - 1 + self._first, pc + self._first, float(to_m(ps)), ps)
-                       for (s, e), pc, ps in zip(found, peaks, pos)), key=lambda seg: seg.distance_m)
+        segs = [Segment(s + first, e - 1 + first, pc + first, float(to_m(ps)), ps)
+                for (s, e), pc, ps in zip(found, peaks, pos)]
+        if len(segs) > 1:
+            segs.sort(key=_by_distance)
         return segs[0].distance_m, tuple(segs)
 
     def _detect_batch(self, H: np.ndarray, Q: np.ndarray) -> DetectionBatch:
         X = self._process(H)
         T = X[:, self._cols]
-        p, inside = self._p(T, Q)
-        return self._segments(X, T, p, inside)
-
-    def _segments(self, X: np.ndarray, T: np.ndarray, p: np.ndarray, inside: np.ndarray) -> DetectionBatch:
-        H = X
-        flags = (p < self.params.t) & inside[:, None]
-        rows, starts, ends = _runs(flags, self.params.c)
-        distance = np.full(len(H), np.nan)
-        segments: list = [()] * len(H)
-        if len(rows):
-            peak_cols = np.array([T[r, s:e].argmax() + s for r, s, e in zip(rows, starts, ends)])
-            w_cols = peak_cols + (self._cols.start or 0)
-            pos = subbin_peaks(X, rows, w_cols, self.params.subbin_peak) - w_cols + peak_cols + self._first
-            dist = self.params.bin_to_distance.distance_m(pos)
-            per_row: dict = {}
-            for r, s, e, pc, ps, d in zip(rows.tolist(), starts.tolist(), ends.tolist(),
-                                          peak_cols.tolist(), pos.tolist(), dist.tolist()):
-                per_row.setdefault(r, []).append(
-                    Segment(s + self._first, e - 1 + self._first, pc + self._first, d, ps))
-            for r, segs in per_row.items():
-                segs.sort(key=lambda seg: seg.distance_m)
-                segments[r] = tuple(segs)
-                distance[r] = segs[0].distance_m
-        return DetectionBatch(distance, ~inside, p, segments, self._first)
+        p, inside, (rows, starts, ends) = self._p(T, Q, runs=True)
+        n = len(H)
+        distance = np.full(n, np.nan)
+        if not len(rows):
+            empty_i, empty_f = np.zeros(0, dtype=np.intp), np.zeros(0)
+            table = SegmentTable(empty_i, empty_i, empty_i, empty_i, empty_f, empty_f)
+            return DetectionBatch(distance, ~inside, p, table, self._first)
+        peak_cols = _run_argmax(T, rows, starts, ends)
+        w_cols = peak_cols + (self._cols.start or 0)
+        pos = subbin_peaks(X, rows, w_cols, self.params.subbin_peak) - w_cols + peak_cols + self._first
+        dist = self.params.bin_to_distance.distance_m(pos)
+        order = np.lexsort((dist, rows))             # stable: by row, then nearest first
+        rows, dist, pos = rows[order], dist[order], pos[order]
+        first = self._first
+        table = SegmentTable(rows, starts[order] + first, ends[order] - 1 + first, peak_cols[order] + first,
+                             dist, pos)
+        lead = np.ones(len(rows), dtype=bool)
+        lead[1:] = rows[1:] != rows[:-1]
+        distance[rows[lead]] = dist[lead]
+        return DetectionBatch(distance, ~inside, p, table, self._first)
 
 
-def _runs(flags: np.ndarray, min_len: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Runs of True of length >= min_len per row: (row, start col, end col exclusive)."""
-    n = flags.shape[0]
-    padded = np.zeros((n, flags.shape[1] + 2), dtype=np.int8)
-    padded[:, 1:-1] = flags
-    edges = np.diff(padded, axis=1)
-    r_start, c_start = np.nonzero(edges == 1)
-    _, c_end = np.nonzero(edges == -1)
-    keep = (c_end - c_start) >= min_len
-    return r_start[keep], c_start[keep], c_end[keep]
+def _by_distance(seg: Segment) -> float:
+    return seg.distance_m
+
+
+def _run_argmax(T: np.ndarray, rows: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """Column of the first maximum of ``T[r, s:e]`` for every run (as ``argmax`` + s), vectorised."""
+    lengths = ends - starts
+    offsets = np.cumsum(lengths) - lengths                    # where each run starts in the flat list
+    cols = np.arange(int(lengths.sum())) - np.repeat(offsets - starts, lengths)
+    vals = T[np.repeat(rows, lengths), cols]
+    is_max = vals == np.repeat(np.maximum.reduceat(vals, offsets), lengths)
+    hits = np.flatnonzero(is_max)
+    return cols[hits[np.searchsorted(hits, offsets)]]         # the first maximum of each run

@@ -27,7 +27,7 @@ from scipy.spatial import Delaunay, cKDTree
 from tofprox.errors import ConfigError
 
 __all__ = ["GridSpec", "KuhnInterpolator", "DelaunayInterpolator", "NearestInterpolator",
-           "blend"]
+           "blend", "blend_into"]
 
 #: Tolerance (rad) by which a query may exceed the sampled range and still count as inside.
 RANGE_TOL_RAD = 1e-9
@@ -136,9 +136,62 @@ class GridSpec:
         return spec
 
 
-def blend(values: np.ndarray, vertices: np.ndarray, weights: np.ndarray) -> np.ndarray:
-    """``(N, b)`` barycentric blend of per-pose ``values`` (P, b)."""
-    return np.einsum("nk,nkb->nb", weights, values[vertices])
+#: Bytes of gathered rows per block in :func:`blend` (keeps the temporaries in L2 cache).
+_BLEND_BLOCK_BYTES = 256 * 1024
+
+
+def blend(values: np.ndarray, vertices: np.ndarray, weights: np.ndarray,
+          out: np.ndarray | None = None) -> np.ndarray:
+    """``(N, b)`` barycentric blend ``sum_k weights[:, k] * values[vertices[:, k]]``.
+
+    Parameters
+    ----------
+    values : (P, b) per-pose statistics (any float units; several statistics can share one call
+        as side-by-side columns, e.g. ``[M, V]``).
+    vertices, weights : (N, k) row indices into ``values`` and their weights (from ``locate``).
+    out : optional (N, b) float64 array to write into.
+
+    Notes
+    -----
+    One ``np.take`` row gather and one multiply-add per vertex, in blocks of rows that stay in
+    cache, instead of the (N, k, b) fancy-index gather + einsum. The sum runs over k in order,
+    the same arithmetic as ``np.einsum("nk,nkb->nb", weights, values[vertices])``.
+
+    Raises
+    ------
+    IndexError
+        If a vertex index is outside ``values`` (``locate`` never gives one).
+    """
+    values = np.asarray(values)
+    n = len(vertices)
+    if out is None:
+        out = np.empty((n,) + values.shape[1:], dtype=np.result_type(values, weights))
+    if n and not 0 <= vertices.min() <= vertices.max() < len(values):
+        raise IndexError(f"blend: vertex indices span [{vertices.min()}, {vertices.max()}] but there "
+                         f"are {len(values)} poses")
+    block = max(1, _BLEND_BLOCK_BYTES // max(1, out[:1].nbytes))
+    work = np.empty((min(block, n),) + values.shape[1:], dtype=out.dtype)
+    for r0 in range(0, n, block):
+        r1 = min(n, r0 + block)
+        blend_into(values, vertices[r0:r1], weights[r0:r1], out[r0:r1], work[:r1 - r0])
+    return out
+
+
+def blend_into(values: np.ndarray, vertices: np.ndarray, weights: np.ndarray, out: np.ndarray,
+               work: np.ndarray) -> np.ndarray:
+    """:func:`blend` of one block of rows into ``out``, with a scratch array ``work`` (same shape).
+
+    Indices are not checked (the caller guarantees ``0 <= vertices < len(values)``): the
+    gathers use ``mode="clip"``, which numpy does not buffer.
+    """
+    w = weights.reshape(weights.shape + (1,) * (values.ndim - 1))
+    np.take(values, vertices[:, 0], axis=0, out=out, mode="clip")
+    np.multiply(out, w[:, 0], out=out)
+    for j in range(1, vertices.shape[1]):
+        np.take(values, vertices[:, j], axis=0, out=work, mode="clip")
+        np.multiply(work, w[:, j], out=work)
+        np.add(out, work, out=out)
+    return out
 
 
 class KuhnInterpolator:
@@ -159,12 +212,11 @@ class KuhnInterpolator:
         c = np.array(grid.count)
         self._strides = np.array([int(np.prod(c[a + 1:])) for a in range(len(c))], dtype=np.intp)
         self._tol = RANGE_TOL_RAD * self._inv_step
-        self._start_f = self._start.tolist()
-        self._inv_step_f = self._inv_step.tolist()
-        self._upper_f = self._upper.tolist()
-        self._max_base_f = self._max_base.tolist()
-        self._strides_f = self._strides.tolist()
-        self._tol_f = self._tol.tolist()
+        # Per axis, as Python numbers for locate_one: (start, 1/step, lowest u, highest u,
+        # highest cell base, flat-index stride).
+        self._axes = tuple(zip(self._start.tolist(), self._inv_step.tolist(), (-self._tol).tolist(),
+                               (self._upper + self._tol).tolist(), self._max_base.tolist(),
+                               self._strides.tolist()))
 
     def locate(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Vertices (N, d+1), weights (N, d+1) and inside mask (N,) for joint states q (N, d), rad."""
@@ -187,23 +239,39 @@ class KuhnInterpolator:
     def locate_one(self, q) -> tuple[list[int], np.ndarray] | None:
         """:meth:`locate` for one joint state (d,) in plain Python (single-frame fast path).
 
-        Returns ``(vertices, weights)``, or None if q lies outside the grid.
+        ``q`` is any sequence of d angles in rad. Returns ``(vertices, weights)`` (the same
+        numbers as :meth:`locate`), or None if q lies outside the grid.
         """
-        d = len(self._strides)
-        u = [(float(q[a]) - self._start_f[a]) * self._inv_step_f[a] for a in range(d)]
-        for a in range(d):
-            if not -self._tol_f[a] <= u[a] <= self._upper_f[a] + self._tol_f[a]:
+        axes = self._axes
+        if len(q) != len(axes):
+            raise ValueError(f"locate_one needs {len(axes)} joint angles, got {len(q)}")
+        floor = math.floor
+        frac = []
+        vertex = 0
+        for qa, (start, inv_step, lo, hi, max_base, stride) in zip(q, axes):
+            u = (qa - start) * inv_step
+            if not lo <= u <= hi:
                 return None
-        base = [min(max(math.floor(u[a]), 0), self._max_base_f[a]) for a in range(d)]
-        frac = [min(max(u[a] - base[a], 0.0), 1.0) for a in range(d)]
-        order = sorted(range(d), key=lambda a: -frac[a])
-        vertex = sum(base[a] * self._strides_f[a] for a in range(d))
+            base = floor(u)                       # clipped to a valid cell, as in locate()
+            if base < 0:
+                base = 0
+            elif base > max_base:
+                base = max_base
+            f = u - base
+            frac.append(0.0 if f < 0.0 else (1.0 if f > 1.0 else f))
+            vertex += base * stride
+        # Largest fraction first; ties keep axis order (stable, as argsort(-frac, "stable")).
+        order = sorted(range(len(axes)), key=frac.__getitem__, reverse=True)
         vertices = [vertex]
-        weights = [1.0 - frac[order[0]]]
-        for k, a in enumerate(order):
-            vertex += self._strides_f[a]
+        weights = []
+        prev = 1.0
+        for a in order:
+            f = frac[a]
+            weights.append(prev - f)
+            prev = f
+            vertex += axes[a][5]
             vertices.append(vertex)
-            weights.append(frac[a] - (frac[order[k + 1]] if k + 1 < d else 0.0))
+        weights.append(prev)
         return vertices, np.array(weights)
 
     def simplices(self) -> np.ndarray:

@@ -1,13 +1,22 @@
 # SPDX-License-Identifier: MIT
-"""Input checks shared by the method: shapes, dtypes, finiteness, with messages that say the fix."""
+"""Input checks shared by the method: shapes, dtypes, finiteness, with messages that say the fix.
+
+The checks sit on the single-frame hot path, so they use few numpy calls: the dtype kind decides
+"numeric" (``b`` = bool is not in ``iuf``), integer arrays skip the finiteness scan, and float
+arrays are first summed (a NaN or infinity anywhere makes the sum non-finite; only a sum that is
+not finite pays for the exact element-wise check).
+"""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
 from tofprox.errors import ConfigError
 
-__all__ = ["InvalidInputError", "as_histograms", "as_joint_states"]
+__all__ = ["InvalidInputError", "as_histogram", "as_histograms", "as_joint_states",
+           "joint_state_values"]
 
 
 class InvalidInputError(ConfigError, ValueError):
@@ -18,25 +27,55 @@ class InvalidInputError(ConfigError, ValueError):
 
 
 def _check_numeric(name: str, arr: np.ndarray) -> None:
-    if arr.dtype == bool or arr.dtype.kind not in "iuf":
+    if arr.dtype.kind not in "iuf":          # bool is kind "b", complex "c", strings "U"/"S"
         raise InvalidInputError(f"{name} must hold real numbers (int or float), got dtype {arr.dtype}",
                                 "pass photon counts as an integer or float numpy array")
 
 
+def _all_finite(arr: np.ndarray) -> bool:
+    """True if every element of the float64 array is finite (one reduction when it is)."""
+    if math.isfinite(np.add.reduce(arr, axis=None)):
+        return True
+    return bool(np.isfinite(arr).all())     # the sum overflowed, or a value is NaN/inf
+
+
+def _float_histograms(arr: np.ndarray, n_bins: int, name: str, shape: tuple) -> np.ndarray:
+    _check_numeric(name, arr)
+    if arr.ndim not in (1, 2) or arr.shape[-1] != n_bins:
+        raise InvalidInputError(f"{name} must have shape ({n_bins},) or (N, {n_bins}), got {shape}",
+                                f"pass full {n_bins}-bin histograms (Frame.histogram()), one per row")
+    is_int = arr.dtype.kind != "f"
+    arr = arr.astype(np.float64, copy=False)
+    if not (is_int or _all_finite(arr)):
+        raise InvalidInputError(f"{name} contains NaN or infinite counts")
+    return arr
+
+
 def as_histograms(hists, n_bins: int, name: str = "hist") -> tuple[np.ndarray, bool]:
     """Return ``(float64 (N, n_bins) array, was_single)`` from one ``(n_bins,)`` or many histograms."""
-    arr = np.asarray(hists)
-    _check_numeric(name, arr)
+    arr = _float_histograms(np.asarray(hists), n_bins, name, np.shape(hists))
     single = arr.ndim == 1
-    if single:
-        arr = arr[None, :]
-    if arr.ndim != 2 or arr.shape[1] != n_bins:
-        raise InvalidInputError(f"{name} must have shape ({n_bins},) or (N, {n_bins}), got {np.shape(hists)}",
-                                f"pass full {n_bins}-bin histograms (Frame.histogram()), one per row")
-    arr = arr.astype(np.float64, copy=False)
-    if not np.isfinite(arr).all():
-        raise InvalidInputError(f"{name} contains NaN or infinite counts")
-    return arr, single
+    return (arr[None, :] if single else arr), single
+
+
+def as_histogram(hist, n_bins: int, name: str = "hist") -> np.ndarray | None:
+    """ONE histogram as a float64 ``(n_bins,)`` array, checked like :func:`as_histograms`;
+    None if ``hist`` is not 1-D (use :func:`as_histograms` then). The single-frame path."""
+    arr = np.asarray(hist)
+    if arr.ndim != 1:
+        return None
+    return _float_histograms(arr, n_bins, name, arr.shape)
+
+
+def _check_joint_shape(name: str, shape: tuple, n: int, joint_indices: tuple[int, ...]) -> None:
+    if len(shape) not in (1, 2) or shape[-1] not in (n, 6):
+        raise InvalidInputError(f"{name} must have shape (6,), ({n},), (N, 6) or (N, {n}), "
+                                f"got {shape}",
+                                f"pass joint angles in rad: all 6, or the model's joints {list(joint_indices)}")
+
+
+def _not_finite_joints(name: str) -> InvalidInputError:
+    return InvalidInputError(f"{name} contains NaN or infinite joint angles")
 
 
 def as_joint_states(q, joint_indices: tuple[int, ...], n_rows: int | None = None,
@@ -49,19 +88,39 @@ def as_joint_states(q, joint_indices: tuple[int, ...], n_rows: int | None = None
     arr = np.asarray(q)
     _check_numeric(name, arr)
     single = arr.ndim == 1
+    n = len(joint_indices)
+    _check_joint_shape(name, np.shape(q), n, joint_indices)
     if single:
         arr = arr[None, :]
-    n = len(joint_indices)
-    if arr.ndim != 2 or arr.shape[1] not in (n, 6):
-        raise InvalidInputError(f"{name} must have shape (6,), ({n},), (N, 6) or (N, {n}), "
-                                f"got {np.shape(q)}",
-                                f"pass joint angles in rad: all 6, or the model's joints {list(joint_indices)}")
     if n_rows is not None and arr.shape[0] != n_rows:
         raise InvalidInputError(f"{name} has {arr.shape[0]} rows but there are {n_rows} histograms",
                                 "pass one joint state per histogram")
     if arr.shape[1] == 6 and n != 6:
         arr = arr[:, list(joint_indices)]
+    is_int = arr.dtype.kind != "f"
     arr = arr.astype(np.float64, copy=False)
-    if not np.isfinite(arr).all():
-        raise InvalidInputError(f"{name} contains NaN or infinite joint angles")
+    if not (is_int or _all_finite(arr)):
+        raise _not_finite_joints(name)
     return arr, single
+
+
+def joint_state_values(q, joint_indices: tuple[int, ...], name: str = "q") -> list[float] | None:
+    """The model's joints of ONE joint state as Python floats (rad), checked like
+    :func:`as_joint_states`; None if ``q`` is not 1-D (use :func:`as_joint_states` then).
+
+    The single-frame path: no (1, n) array is built.
+    """
+    arr = np.asarray(q)
+    if arr.ndim != 1:
+        return None
+    _check_numeric(name, arr)
+    n = len(joint_indices)
+    _check_joint_shape(name, arr.shape, n, joint_indices)
+    values = arr.tolist()
+    if len(values) == 6 and n != 6:
+        values = [values[j] for j in joint_indices]
+    values = [float(v) for v in values]
+    for v in values:
+        if not math.isfinite(v):
+            raise _not_finite_joints(name)
+    return values
