@@ -1,0 +1,230 @@
+# SPDX-License-Identifier: MIT
+"""Batched exact KDE mode of sorted rows (the ambient DC estimate), ~2 µs per 80-value row.
+
+For each sorted row h (n values, counts) find the global maximiser x* of
+``f(x) = sum_i exp(-(x - h_i)² / 2σ²)``:
+
+1. **Lower bound** F0 = 0.99999·max f at two seeds (the median and the centre of the densest run of
+   n//4 sorted values), float32.
+2. **Provable interval.** With eps(r) = exp(-r²/2σ²), f(x) <= #{i : |h_i - x| < r} + n·eps(r), so
+   f(x) >= F0 needs m(r) = ceil(F0 - n·eps(r)) values within r of x: fewer than m values lie
+   below h_(m-1) and above h_(n-m), so x* is in ``[h_(m-1) - r, h_(n-m) + r]`` for every r
+   (r = 2σ, 3σ, 4σ used), intersected with [min h, max h].
+3. **Exact grid with derivatives.** Nodes x_g = lo + g·s (s = σ/2) in blocks of <= 9 nodes; per
+   block centre c, exp(-(c + j·s - h)²/2σ²) = c_j·T0·q^j with d = h - c, T0 = exp(-d²/2σ²),
+   q = exp(d·s/σ²), c_j = exp(-j²s²/2σ²): one multiply and one matrix-vector product per node
+   give f and f' there (float32; d clipped to ±8σ, which changes f by < n·exp(-18)).
+4. **Candidates.** Between two nodes the cubic Hermite interpolant of (f, f') is within
+   ``err = s⁴/384 · max|f''''| <= s⁴·3n/(384σ⁴)`` of f. Every cell whose cubic has an interior
+   local maximum with value >= max_g f(x_g) - err is a candidate (rows without any: their best
+   node); candidates are one flat list, typically about one per row.
+5. **Refinement** in float64: two safeguarded Newton steps on f' from the cubic's maximiser
+   (s0 = Σw, s1 = Σw·dv, s2 = Σw·dv², w = exp(-dv²/2σ²), dv = h - x; step = s1 / (s0 - s2/σ²),
+   kept inside the cell ± s/2). A candidate is trusted when the Newton step at its final point is
+   below 2e-3 count where f is concave (then f there is within ~1e-7 of the local maximum);
+   the row's mode is its trusted candidate with the highest f. Rows with an untrusted candidate
+   are recomputed by :func:`tofprox.method._preprocess._mode_sorted`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["kde_mode_sorted"]
+
+_STEP_SIGMAS = 0.5           # node spacing s / σ
+_BLOCK_HALF = 4              # nodes per block: 2·4 + 1
+_CLIP_SIGMAS = 8.0           # |h - block centre| clipped here (float32 exponents stay > -50)
+_RADII_SIGMAS = (2.0, 3.0, 4.0)
+_TRUST_STEP = 2e-3           # counts
+_CHUNK = 1024                # rows per block of work (temporaries stay in L2)
+_MAX_NODES = 400             # wider rows (sparse data) go to the general path
+_NODE_BUCKETS = (5, 9, 13, 17, 21, 25, 33, 41, 49, 65, 81, 113, 161, 241, 321, _MAX_NODES)
+
+
+def kde_mode_sorted(v, sigma: float) -> np.ndarray:
+    """Global maximiser of the Gaussian kernel density of each sorted row (the DC offset, counts).
+
+    Parameters
+    ----------
+    v : (N, n) float64 counts, every row sorted ascending, n >= 1.
+    sigma : kernel bandwidth in counts (> 0).
+
+    Returns
+    -------
+    (N,) float64 modes in counts; the density there is within 1e-6 (relative) of its maximum.
+    """
+    v = np.ascontiguousarray(v, dtype=np.float64)
+    rows, n = v.shape
+    sigma = float(sigma)
+    s = _STEP_SIGMAS * sigma
+    lo = np.empty(rows)
+    hi = np.empty(rows)
+    for start in range(0, rows, _CHUNK):
+        lo[start:start + _CHUNK], hi[start:start + _CHUNK] = _interval(v[start:start + _CHUNK], sigma)
+    nodes = np.floor((hi - lo) / s).astype(np.intp) + 2
+    bucket = np.searchsorted(np.asarray(_NODE_BUCKETS), nodes)
+    out = np.empty(rows)
+    redo = np.zeros(rows, dtype=bool)
+    for b in np.unique(bucket):
+        sel = np.flatnonzero(bucket == b)
+        if b == len(_NODE_BUCKETS):
+            redo[sel] = True
+            continue
+        for k in range(0, sel.size, _CHUNK):
+            part = sel[k:k + _CHUNK]
+            out[part], redo[part] = _solve(v[part], lo[part], _NODE_BUCKETS[b], sigma)
+    if redo.any():
+        from tofprox.method._preprocess import _mode_sorted
+        sel = np.flatnonzero(redo)
+        for k in range(0, sel.size, _CHUNK):
+            out[sel[k:k + _CHUNK]] = _mode_sorted(v[sel[k:k + _CHUNK]], sigma)
+    return out
+
+
+def _interval(v: np.ndarray, sigma: float) -> tuple[np.ndarray, np.ndarray]:
+    """Steps 1-2: a search interval [lo, hi] (counts) that holds every row's global maximiser."""
+    rows, n = v.shape
+    r_idx = np.arange(rows)
+    m4 = max(1, n // 4)
+    j = np.argmin(v[:, m4 - 1:] - v[:, :n - m4 + 1], axis=1)
+    seeds = np.stack([v[:, n // 2], 0.5 * (v[r_idx, j] + v[r_idx, j + m4 - 1])])
+    u = v[None, :, :] - seeds[:, :, None]                 # (2, rows, n)
+    u *= u
+    u *= -0.5 / (sigma * sigma)
+    u = u.astype(np.float32)
+    np.exp(u, out=u)
+    dens = (u.reshape(2 * rows, n) @ np.ones(n, dtype=np.float32)).reshape(2, rows)
+    f0 = dens.max(axis=0).astype(np.float64) * (1.0 - 1e-5)
+    lo = v[:, 0].copy()
+    hi = v[:, -1].copy()
+    for r_sig in _RADII_SIGMAS:
+        r = r_sig * sigma
+        m = np.ceil(f0 - n * math.exp(-0.5 * r_sig * r_sig) - 1e-6)
+        m = np.clip(m, 1, n).astype(np.intp)
+        np.maximum(lo, v[r_idx, m - 1] - r, out=lo)
+        np.minimum(hi, v[r_idx, n - m] + r, out=hi)
+    return lo, np.maximum(hi, lo)
+
+
+def _grid(v: np.ndarray, lo: np.ndarray, size: int, sigma: float) -> tuple[np.ndarray, np.ndarray]:
+    """Step 3: f and σ²·f' at the nodes lo + g·s, g = 0..size-1, both (rows, size) float64."""
+    rows, n = v.shape
+    s = _STEP_SIGMAS * sigma
+    inv_s2 = 1.0 / (sigma * sigma)
+    reach = _CLIP_SIGMAS * sigma
+    f = np.empty((rows, size))
+    df = np.empty((rows, size))
+    ones = np.ones(n, dtype=np.float32)
+    # Values relative to lo, clipped to the nodes' reach (float32 from here on).
+    rel = np.clip(v - lo[:, None], -reach, (size - 1) * s + reach).astype(np.float32)
+    pair = np.empty((2, rows, n), dtype=np.float32)   # T and T·d, one matrix-vector product
+    pair_down = np.empty_like(pair)
+    flat, flat_down = pair.reshape(2 * rows, n), pair_down.reshape(2 * rows, n)
+    for g0 in range(0, size, 2 * _BLOCK_HALF + 1):
+        g1 = min(size, g0 + 2 * _BLOCK_HALF + 1)
+        gc = (g0 + g1 - 1) // 2
+        d = rel - np.float32(gc * s)
+        np.clip(d, np.float32(-reach), np.float32(reach), out=d)
+        t0 = pair[0]
+        np.multiply(d, d, out=t0)
+        t0 *= np.float32(-0.5 * inv_s2)
+        np.exp(t0, out=t0)
+        np.multiply(t0, d, out=pair[1])
+        pair_down[...] = pair
+        d *= np.float32(s * inv_s2)
+        q = np.exp(d, out=d)
+        q_inv = np.reciprocal(q)
+        sums = np.empty((g1 - g0, 2, rows), dtype=np.float32)
+        sums[gc - g0] = (flat @ ones).reshape(2, rows)
+        for j in range(1, max(gc - g0, g1 - 1 - gc) + 1):
+            if gc + j < g1:
+                pair *= q
+                sums[gc - g0 + j] = (flat @ ones).reshape(2, rows)
+            if gc - j >= g0:
+                pair_down *= q_inv
+                sums[gc - g0 - j] = (flat_down @ ones).reshape(2, rows)
+        j = np.arange(g0 - gc, g1 - gc)
+        c_j = np.exp(-0.5 * (j * s) ** 2 * inv_s2)
+        s0 = sums[:, 0].T.astype(np.float64)
+        f[:, g0:g1] = s0 * c_j
+        df[:, g0:g1] = (sums[:, 1].T - s0 * (j * s)) * c_j
+    return f, df
+
+
+def _cubic_max(f: np.ndarray, df: np.ndarray, s: float, sigma: float) -> tuple[np.ndarray, np.ndarray]:
+    """Step 4: per cell, the interior local maximiser t in (0, 1) of the Hermite cubic and its value.
+
+    Cells without an interior local maximum get t = nan, value = -inf.
+    """
+    f0, f1 = f[:, :-1], f[:, 1:]
+    p0 = df[:, :-1] * (s / sigma ** 2)
+    p1 = df[:, 1:] * (s / sigma ** 2)
+    a = 6.0 * (f0 - f1) + 3.0 * (p0 + p1)
+    b = 6.0 * (f1 - f0) - 4.0 * p0 - 2.0 * p1
+    disc = b * b - 4.0 * a * p0
+    root = np.sqrt(np.maximum(disc, 0.0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(b < 0, 2.0 * p0 / (root - b), (-b - root) / (2.0 * a))
+    ok = (disc >= 0) & (t > 0) & (t < 1)
+    t = np.where(ok, t, 0.5)
+    t2 = t * t
+    t3 = t2 * t
+    val = (f0 * (2 * t3 - 3 * t2 + 1) + p0 * (t3 - 2 * t2 + t) + f1 * (3 * t2 - 2 * t3)
+           + p1 * (t3 - t2))
+    return np.where(ok, t, np.nan), np.where(ok, val, -np.inf)
+
+
+def _solve(v: np.ndarray, lo: np.ndarray, size: int, sigma: float) -> tuple[np.ndarray, np.ndarray]:
+    """Steps 3-5 for rows sharing one node count. Returns (modes, rows to recompute)."""
+    rows, n = v.shape
+    s = _STEP_SIGMAS * sigma
+    f, df = _grid(v, lo, size, sigma)
+    t, val = _cubic_max(f, df, s, sigma)
+    err = 3.0 * n * _STEP_SIGMAS ** 4 / 384.0 + 2.0 * n * math.exp(-18.0) + 1e-5 * f.max(axis=1)
+    cand = val >= (f.max(axis=1) - err)[:, None]
+    none = ~cand.any(axis=1)
+    c_row, c_cell = np.nonzero(cand)
+    x = lo[c_row] + (c_cell + t[c_row, c_cell]) * s
+    left = lo[c_row] + (c_cell - 0.5) * s
+    if none.any():                       # e.g. all values equal: start at the best node
+        extra = np.flatnonzero(none)
+        g = np.argmax(f[extra], axis=1)
+        c_row = np.concatenate([c_row, extra])
+        x = np.concatenate([x, lo[extra] + g * s])
+        left = np.concatenate([left, lo[extra] + (g - 1) * s])
+    right = left + 2.0 * s
+
+    u = v[c_row]
+    c = -0.5 / (sigma * sigma)
+    inv_s2 = 1.0 / (sigma * sigma)
+    for it in range(2):
+        dv = u - x[:, None]
+        w = dv * dv
+        w *= c
+        np.exp(w, out=w)
+        s0 = w.sum(axis=1)
+        w *= dv
+        s1 = w.sum(axis=1)
+        w *= dv
+        s2 = w.sum(axis=1)
+        curv = s0 - s2 * inv_s2
+        step = s1 / np.where(curv > 0, curv, 1.0)
+        if it == 0:
+            nxt = x + step
+            good = (curv > 0) & (nxt > left) & (nxt < right)
+            x = np.where(good, nxt, x)
+    trusted = (curv > 0) & (np.abs(step) < _TRUST_STEP)
+
+    # The best candidate of each row: c_row sorted by row, ties broken by f.
+    order = np.lexsort((-s0, c_row))
+    first = np.ones(order.size, dtype=bool)
+    first[1:] = c_row[order[1:]] != c_row[order[:-1]]
+    best = order[first]
+    modes = np.empty(rows)
+    modes[c_row[best]] = x[best]
+    redo = np.zeros(rows, dtype=bool)
+    redo[c_row[~trusted]] = True
+    return modes, redo
