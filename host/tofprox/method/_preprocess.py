@@ -13,11 +13,12 @@ median stops at the wrong plateau in half of real histograms, sensor-model.md §
    ``[min_j (h_(j+m-1)) - r, max_j h_(j) + r]`` over the sorted runs j with
    ``h_(j+m-1) - h_(j) < 2r``; the interval is intersected over r = σ, 2σ, 3σ and with
    [min h, max h] (the maximum of a sum of Gaussians lies in the data's hull).
-3. A grid over that interval (step σ/2 in the batch path, σ/4 in :func:`kde_mode_1d`). The
+3. A grid over that interval (step σ/2; :func:`kde_mode_1d`, the single-frame path, is in
+   ``_kde_single.py``). The
    three sampled local maxima with the highest parabola-interpolated value each bracket a local
    maximum of f within +-1 step; each bracket is searched by golden section (robust where f is
    flat or convex; six steps), polished by two Newton steps on f', and the highest result (or
-   grid point) is the mode. The single-frame path resolves the brackets with nested grids.
+   grid point) is the mode.
 
 The density is evaluated in float32 on values shifted to the search interval (far-away bins
 contribute exactly 0 either way); the result agrees with a brute-force 0.001-count grid search to
@@ -26,15 +27,13 @@ better than 0.01 count (tests/method/test_preprocess.py).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
+from tofprox.method._kde_single import kde_mode_1d
 from tofprox.method._validate import InvalidInputError
 
 __all__ = ["kde_density", "kde_mode", "kde_mode_1d", "remove_ambient"]
 
-_GRID_STEP_SIGMAS = 0.25
 _BATCH_GRID_STEP_SIGMAS = 0.5   # the batch brackets are then resolved by golden section + Newton
 _N_REFINE = 3              # coarse local maxima refined per histogram
 _NEWTON_ITERS = 2
@@ -250,95 +249,3 @@ def _best_peaks(x: np.ndarray, f: np.ndarray, k: int) -> tuple[np.ndarray, np.nd
     r = np.arange(rows)[:, None]
     cand = np.where(np.isfinite(score[r, cand]), cand, np.argmax(f, axis=1)[:, None])
     return x[r, cand], f[r, cand]
-
-
-_ARANGE = np.arange(4096, dtype=np.float64)
-_STAGE_OFFSETS = np.arange(-4, 5, dtype=np.float64) / 4.0      # +-1 spacing of the previous stage
-_STAGE_SHRINK = 0.25
-_ARANGE32 = _ARANGE.astype(np.float32)
-_ROWS = np.arange(_N_REFINE)
-_PARABOLA_OFFSETS = np.array([-1.0, 0.0, 1.0])
-
-
-def kde_mode_1d(window, sigma: float = 5.0) -> float:
-    """:func:`kde_mode` of one histogram with few numpy calls (the single-frame fast path).
-
-    Same lower bound and provable search interval (r = 3σ) and coarse grid (step σ/4) as the batch
-    path. The three best coarse local maxima (parabola-ranked) each bracket a local maximum within
-    +-1 step; a 9-point grid over each bracket (float32, spacing step/4) keeps the best two, a
-    9-point float64 grid around each (spacing step/16) keeps the best, and a parabola through it
-    and its neighbours plus one float64 Newton step on f' (each kept only if f rises) locate the
-    maximum to ~1e-6 count, so f loses far less than 1e-9 relative (|f''| <= f/σ² at a maximum).
-    """
-    v = np.sort(np.asarray(window, dtype=np.float64))
-    n = v.size
-    base = v[n // 2]
-    u = v - base
-    c = -1.0 / (2.0 * sigma * sigma)
-    m = max(1, n // 4)
-    j = int(np.argmin(u[m - 1:] - u[:n - m + 1]))
-    d = np.array([[0.0], [u[j + m // 2]]]) - u
-    f0 = float(np.exp(d * d * c).sum(axis=1).max())
-    r = 3.0 * sigma
-    need = math.ceil(f0 * (1.0 - 1e-5) - n * math.exp(-r * r / (2.0 * sigma * sigma)) - 1e-6)
-    lo, hi = float(u[0]), float(u[-1])
-    if 1 < need <= n:
-        top, bot = u[need - 1:], u[:n - need + 1]
-        ok = (top - bot) <= 2.0 * r
-        if ok.any():
-            lo, hi = max(lo, float(top[ok].min()) - r), min(hi, float(bot[ok].max()) + r)
-    step = _GRID_STEP_SIGMAS * sigma
-    size = int((hi - lo) / step) + 2
-    if size > _ARANGE.size:                     # a very wide interval: the general path
-        return float(kde_mode(v, sigma))
-    # Coarse grid and first fine stage in float32 (ranking only), the last stage in float64.
-    u32 = u.astype(np.float32)
-    c32 = np.float32(c)
-    x = np.minimum(np.float32(lo) + np.float32(step) * _ARANGE32[:size], np.float32(hi))
-    d = x[:, None] - u32
-    f = np.exp(d * d * c32).sum(axis=1)
-    # Local maxima (edges count when >= their neighbour), ranked by parabola-interpolated height.
-    fe = np.concatenate((f[:1], f, f[-1:]))
-    left, right = fe[:-2], fe[2:]
-    peaks = np.flatnonzero((f >= left) & (f >= right))
-    if peaks.size > _N_REFINE:
-        fl, fr, fp = left[peaks], right[peaks], f[peaks]
-        denom = 2.0 * fp - fl - fr
-        score = fp + (fr - fl) ** 2 / (8.0 * np.maximum(denom, 1e-30))
-        peaks = peaks[np.argpartition(-score, _N_REFINE - 1)[:_N_REFINE]]
-    centres = x[peaks].astype(np.float64)
-    spacing = step
-    for uu, cc in ((u32, c32), (u, c)):
-        xs = centres[:, None] + spacing * _STAGE_OFFSETS
-        d = xs.astype(uu.dtype)[..., None] - uu
-        fs = np.exp(d * d * cc).sum(axis=2)
-        best = np.argmax(fs, axis=1)
-        rows = _ROWS[:len(centres)]
-        order = np.argsort(-fs[rows, best])[:2]
-        centres = xs[rows, best][order]
-        spacing *= _STAGE_SHRINK              # now the sample spacing of the stage just done
-    # Parabola through the best last-stage sample and its neighbours, then one float64 Newton
-    # step on f' (quadratic convergence from ~1e-4 count); keep whichever point is highest.
-    row = int(order[0])
-    k = int(best[row])
-    f_row = fs[row].tolist()
-    best_x, best_f = float(centres[0]), f_row[k]
-    x1 = best_x
-    if 0 < k < len(f_row) - 1:
-        fm, fp = f_row[k - 1], f_row[k + 1]
-        denom = fm - 2.0 * best_f + fp
-        if denom < 0.0:
-            x1 = best_x + spacing * min(max(0.5 * (fm - fp) / denom, -1.0), 1.0)
-    dv = u - x1
-    w = np.exp(dv * dv * c)
-    wd = w * dv
-    s0, s1, s2 = float(w.sum()), float(wd.sum()), float(wd @ dv)
-    if s0 > best_f:
-        best_x, best_f = x1, s0
-    curv = s0 - s2 / (sigma * sigma)
-    if curv > 0.0:
-        x2 = x1 + min(max(s1 / curv, -spacing), spacing)
-        dv = u - x2
-        if float(np.exp(dv * dv * c).sum()) > best_f:
-            best_x = x2
-    return float(base) + best_x
