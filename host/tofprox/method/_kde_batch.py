@@ -35,13 +35,14 @@ import numpy as np
 __all__ = ["kde_mode_sorted"]
 
 _STEP_SIGMAS = 0.5           # node spacing s / σ
-_BLOCK_HALF = 4              # nodes per block: 2·4 + 1
-_CLIP_SIGMAS = 8.0           # |h - block centre| clipped here (float32 exponents stay > -50)
+_BLOCK_NODES = 15            # nodes per recurrence block (half-width 3.5σ)
+_CLIP_SIGMAS = 9.5           # |h - block centre| clipped here (float32 exponents stay > -80)
 _RADII_SIGMAS = (2.0, 3.0, 4.0)
 _TRUST_STEP = 2e-3           # counts
 _CHUNK = 1024                # rows per block of work (temporaries stay in L2)
 _MAX_NODES = 400             # wider rows (sparse data) go to the general path
-_NODE_BUCKETS = (5, 9, 13, 17, 21, 25, 33, 41, 49, 65, 81, 113, 161, 241, 321, _MAX_NODES)
+_NODE_BUCKETS = (6, 10, 15, 18, 22, 26, 30, 38, 45, 60, 75, 90, 120, 150, 200, 300, _MAX_NODES)
+_MAX_D2K = 2.0 * math.exp(-1.5)   # max of σ²·K''(u) (at u = √3 σ)
 
 
 def kde_mode_sorted(v, sigma: float) -> np.ndarray:
@@ -90,14 +91,12 @@ def _interval(v: np.ndarray, sigma: float) -> tuple[np.ndarray, np.ndarray]:
     r_idx = np.arange(rows)
     m4 = max(1, n // 4)
     j = np.argmin(v[:, m4 - 1:] - v[:, :n - m4 + 1], axis=1)
-    seeds = np.stack([v[:, n // 2], 0.5 * (v[r_idx, j] + v[r_idx, j + m4 - 1])])
-    u = v[None, :, :] - seeds[:, :, None]                 # (2, rows, n)
+    seed = 0.5 * (v[r_idx, j] + v[r_idx, j + m4 - 1])
+    u = (v - seed[:, None]).astype(np.float32)
     u *= u
-    u *= -0.5 / (sigma * sigma)
-    u = u.astype(np.float32)
+    u *= np.float32(-0.5 / (sigma * sigma))
     np.exp(u, out=u)
-    dens = (u.reshape(2 * rows, n) @ np.ones(n, dtype=np.float32)).reshape(2, rows)
-    f0 = dens.max(axis=0).astype(np.float64) * (1.0 - 1e-5)
+    f0 = (u @ np.ones(n, dtype=np.float32)).astype(np.float64) * (1.0 - 1e-5)
     lo = v[:, 0].copy()
     hi = v[:, -1].copy()
     for r_sig in _RADII_SIGMAS:
@@ -109,25 +108,28 @@ def _interval(v: np.ndarray, sigma: float) -> tuple[np.ndarray, np.ndarray]:
     return lo, np.maximum(hi, lo)
 
 
-def _grid(v: np.ndarray, lo: np.ndarray, size: int, sigma: float) -> tuple[np.ndarray, np.ndarray]:
-    """Step 3: f and σ²·f' at the nodes lo + g·s, g = 0..size-1, both (rows, size) float64."""
-    rows, n = v.shape
+def _grid(rel: np.ndarray, size: int, sigma: float) -> tuple[np.ndarray, np.ndarray]:
+    """Step 3: f and σ²·f' at the nodes g·s (g = 0..size-1) from rel = h - lo (float32, clipped).
+
+    Returns two (rows, size) float64 arrays.
+    """
+    rows, n = rel.shape
     s = _STEP_SIGMAS * sigma
     inv_s2 = 1.0 / (sigma * sigma)
-    reach = _CLIP_SIGMAS * sigma
+    reach = np.float32(_CLIP_SIGMAS * sigma)
     f = np.empty((rows, size))
     df = np.empty((rows, size))
     ones = np.ones(n, dtype=np.float32)
-    # Values relative to lo, clipped to the nodes' reach (float32 from here on).
-    rel = np.clip(v - lo[:, None], -reach, (size - 1) * s + reach).astype(np.float32)
     pair = np.empty((2, rows, n), dtype=np.float32)   # T and T·d, one matrix-vector product
     pair_down = np.empty_like(pair)
     flat, flat_down = pair.reshape(2 * rows, n), pair_down.reshape(2 * rows, n)
-    for g0 in range(0, size, 2 * _BLOCK_HALF + 1):
-        g1 = min(size, g0 + 2 * _BLOCK_HALF + 1)
+    n_blocks = -(-size // _BLOCK_NODES)
+    per_block = -(-size // n_blocks)
+    for g0 in range(0, size, per_block):
+        g1 = min(size, g0 + per_block)
         gc = (g0 + g1 - 1) // 2
         d = rel - np.float32(gc * s)
-        np.clip(d, np.float32(-reach), np.float32(reach), out=d)
+        np.clip(d, -reach, reach, out=d)
         t0 = pair[0]
         np.multiply(d, d, out=t0)
         t0 *= np.float32(-0.5 * inv_s2)
@@ -154,14 +156,12 @@ def _grid(v: np.ndarray, lo: np.ndarray, size: int, sigma: float) -> tuple[np.nd
     return f, df
 
 
-def _cubic_max(f: np.ndarray, df: np.ndarray, s: float, sigma: float) -> tuple[np.ndarray, np.ndarray]:
-    """Step 4: per cell, the interior local maximiser t in (0, 1) of the Hermite cubic and its value.
+def _cubic_max(f0, f1, p0, p1) -> tuple[np.ndarray, np.ndarray]:
+    """Step 4: interior local maximiser t in (0, 1) of the Hermite cubic of each cell, and its value.
 
-    Cells without an interior local maximum get t = nan, value = -inf.
+    f0, f1: f at the cell ends; p0, p1: f' there times the cell width. Cells without an interior
+    local maximum get value -inf.
     """
-    f0, f1 = f[:, :-1], f[:, 1:]
-    p0 = df[:, :-1] * (s / sigma ** 2)
-    p1 = df[:, 1:] * (s / sigma ** 2)
     a = 6.0 * (f0 - f1) + 3.0 * (p0 + p1)
     b = 6.0 * (f1 - f0) - 4.0 * p0 - 2.0 * p1
     disc = b * b - 4.0 * a * p0
@@ -174,57 +174,77 @@ def _cubic_max(f: np.ndarray, df: np.ndarray, s: float, sigma: float) -> tuple[n
     t3 = t2 * t
     val = (f0 * (2 * t3 - 3 * t2 + 1) + p0 * (t3 - 2 * t2 + t) + f1 * (3 * t2 - 2 * t3)
            + p1 * (t3 - t2))
-    return np.where(ok, t, np.nan), np.where(ok, val, -np.inf)
+    return t, np.where(ok, val, -np.inf)
 
 
 def _solve(v: np.ndarray, lo: np.ndarray, size: int, sigma: float) -> tuple[np.ndarray, np.ndarray]:
     """Steps 3-5 for rows sharing one node count. Returns (modes, rows to recompute)."""
     rows, n = v.shape
     s = _STEP_SIGMAS * sigma
-    f, df = _grid(v, lo, size, sigma)
-    t, val = _cubic_max(f, df, s, sigma)
-    err = 3.0 * n * _STEP_SIGMAS ** 4 / 384.0 + 2.0 * n * math.exp(-18.0) + 1e-5 * f.max(axis=1)
-    cand = val >= (f.max(axis=1) - err)[:, None]
-    none = ~cand.any(axis=1)
-    c_row, c_cell = np.nonzero(cand)
-    x = lo[c_row] + (c_cell + t[c_row, c_cell]) * s
-    left = lo[c_row] + (c_cell - 0.5) * s
+    inv_s2 = 1.0 / (sigma * sigma)
+    reach = _CLIP_SIGMAS * sigma
+    rel = np.clip(v - lo[:, None], -reach, (size - 1) * s + reach).astype(np.float32)
+    f, df = _grid(rel, size, sigma)
+
+    # Step 4. A cell's maximum exceeds its higher end by at most s²/8·max f'' <= rise, so only
+    # cells with an end above f_max - 2·err - rise can hold a candidate.
+    f_max = f.max(axis=1)
+    err = 3.0 * n * _STEP_SIGMAS ** 4 / 384.0 + 2.0 * n * math.exp(-18.0) + 1e-5 * f_max
+    rise = _STEP_SIGMAS ** 2 / 8.0 * _MAX_D2K * n
+    ends = np.maximum(f[:, :-1], f[:, 1:])
+    c_row, c_cell = np.nonzero(ends >= (f_max - 2.0 * err - rise)[:, None])
+    scale = s * inv_s2
+    t, val = _cubic_max(f[c_row, c_cell], f[c_row, c_cell + 1],
+                        df[c_row, c_cell] * scale, df[c_row, c_cell + 1] * scale)
+    keep = val >= f_max[c_row] - err[c_row]
+    c_row, c_cell, t = c_row[keep], c_cell[keep], t[keep]
+    x = (c_cell + t) * s                                  # relative to lo
+    left = (c_cell - 0.5) * s
+    none = np.ones(rows, dtype=bool)
+    none[c_row] = False
     if none.any():                       # e.g. all values equal: start at the best node
         extra = np.flatnonzero(none)
         g = np.argmax(f[extra], axis=1)
         c_row = np.concatenate([c_row, extra])
-        x = np.concatenate([x, lo[extra] + g * s])
-        left = np.concatenate([left, lo[extra] + (g - 1) * s])
+        x = np.concatenate([x, g * s])
+        left = np.concatenate([left, (g - 1) * s])
     right = left + 2.0 * s
 
-    u = v[c_row]
-    c = -0.5 / (sigma * sigma)
-    inv_s2 = 1.0 / (sigma * sigma)
-    for it in range(2):
-        dv = u - x[:, None]
-        w = dv * dv
-        w *= c
-        np.exp(w, out=w)
-        s0 = w.sum(axis=1)
-        w *= dv
-        s1 = w.sum(axis=1)
-        w *= dv
-        s2 = w.sum(axis=1)
-        curv = s0 - s2 * inv_s2
-        step = s1 / np.where(curv > 0, curv, 1.0)
-        if it == 0:
-            nxt = x + step
-            good = (curv > 0) & (nxt > left) & (nxt < right)
-            x = np.where(good, nxt, x)
-    trusted = (curv > 0) & (np.abs(step) < _TRUST_STEP)
+    # Step 5: one float32 Newton step, then f, f', f'' in float64 at the result.
+    u = rel[c_row]
+    x32 = x.astype(np.float32)
+    ones32 = np.ones(n, dtype=np.float32)
+    dv = u - x32[:, None]
+    w = dv * dv
+    w *= np.float32(-0.5 * inv_s2)
+    np.exp(w, out=w)
+    s0 = w @ ones32
+    w *= dv
+    s1 = w @ ones32
+    w *= dv
+    curv = (s0 - (w @ ones32) * np.float32(inv_s2)).astype(np.float64)
+    nxt = x + s1 / np.where(curv > 0, curv, 1.0)
+    x = np.where((curv > 0) & (nxt > left) & (nxt < right), nxt, x)
 
-    # The best candidate of each row: c_row sorted by row, ties broken by f.
+    ones = np.ones(n)
+    dv = v[c_row] - (lo[c_row] + x)[:, None]
+    w = dv * dv
+    w *= -0.5 * inv_s2
+    np.exp(w, out=w)
+    s0 = w @ ones
+    w *= dv
+    s1 = w @ ones
+    w *= dv
+    curv = s0 - (w @ ones) * inv_s2
+    trusted = (curv > 0) & (np.abs(s1) < _TRUST_STEP * curv)
+
+    # The best candidate of each row.
     order = np.lexsort((-s0, c_row))
     first = np.ones(order.size, dtype=bool)
     first[1:] = c_row[order[1:]] != c_row[order[:-1]]
     best = order[first]
     modes = np.empty(rows)
-    modes[c_row[best]] = x[best]
+    modes[c_row[best]] = lo[c_row[best]] + x[best]
     redo = np.zeros(rows, dtype=bool)
     redo[c_row[~trusted]] = True
     return modes, redo

@@ -1,0 +1,80 @@
+#!/usr/bin/env python3
+# SPDX-License-Identifier: MIT
+"""Batched KDE-mode speed: _preprocess.kde_mode (old) vs _kde_batch.kde_mode_sorted (new), one run.
+
+Rows are the 80-bin windows (bins 1..80) of tools/bench_method.py's frames: Poisson ambient 120,
+a 6e4-count robot peak near bin 24, a 2e4-count object in a quarter of them. One core (BLAS /
+OpenMP threads pinned to 1); each figure is the best of --repeat passes (the machine may be
+shared). The new path is timed including its np.sort of the rows. Usage:
+    .venv/bin/python tools/bench_kde.py [--rows 20000] [--repeat 3] [--seed 0]
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import math  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from tofprox.method._kde_batch import kde_mode_sorted  # noqa: E402
+from tofprox.method._preprocess import kde_density, kde_mode  # noqa: E402
+
+SIGMA = 5.0
+BINS = np.arange(128)
+_START = np.array((-math.pi, -5 * math.pi / 6, -math.pi / 2))   # bench_method.GRID start / stop
+_STOP = _START + np.array((11, 15, 11)) * math.pi / 12
+
+
+def make_windows(rng: np.random.Generator, n: int) -> np.ndarray:
+    """(n, 80) window counts of bench_method.make_frames (same generator, joints 4-6 only)."""
+    q3 = _START + (_STOP - _START) * rng.random((n, 3))
+    peak = 24 + 3 * np.sin(q3[:, 0]) + 2 * np.cos(q3[:, 1]) + q3[:, 2]
+    mean = (120.0 + 6e4 * np.exp(-0.5 * ((BINS[None] - peak[:, None]) / 1.2) ** 2)
+            + 40 * np.exp(-0.5 * ((BINS[None] - 14) / 1.0) ** 2))
+    obj = rng.random(n) < 0.25
+    mean[obj] += 2e4 * np.exp(-0.5 * ((BINS[None] - rng.uniform(35, 70, obj.sum())[:, None]) / 1.2) ** 2)
+    return rng.poisson(mean).astype(np.float64)[:, 1:81]
+
+
+def _best(fn, repeat: int) -> tuple[float, np.ndarray]:
+    times, out = [], None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t)
+    return min(times), out
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rows", type=int, default=20000)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args()
+    w = make_windows(np.random.default_rng(args.seed), args.rows)
+    kde_mode_sorted(np.sort(w[:1000], axis=1), SIGMA)                  # warm-up
+    t_sort, _ = _best(lambda: np.sort(w, axis=1), args.repeat)
+    t_old, old = _best(lambda: kde_mode(w, SIGMA), args.repeat)
+    t_new, new = _best(lambda: kde_mode_sorted(np.sort(w, axis=1), SIGMA), args.repeat)
+    f_old = kde_density(old[:, None], w, SIGMA)[:, 0]
+    f_new = kde_density(new[:, None], w, SIGMA)[:, 0]
+    rel = f_new / f_old - 1.0
+    n = len(w)
+    print(f"{n} rows x 80 values, sigma {SIGMA}, best of {args.repeat}, one core")
+    print(f"old _preprocess.kde_mode           {t_old / n * 1e6:8.2f} µs/row")
+    print(f"new np.sort + kde_mode_sorted      {t_new / n * 1e6:8.2f} µs/row  "
+          f"(np.sort alone {t_sort / n * 1e6:.2f})  speed-up {t_old / t_new:.1f}x")
+    print(f"f(new)/f(old) - 1: min {rel.min():.2e}, max {rel.max():.2e} "
+          f"(negative = new lower; criterion >= -1e-6)")
+    print(f"target <= 3 µs/row: {t_new / n * 1e6 <= 3.0}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
