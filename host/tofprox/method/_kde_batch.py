@@ -34,14 +34,17 @@ import numpy as np
 
 __all__ = ["kde_mode_sorted"]
 
-_STEP_SIGMAS = 0.5           # node spacing s / σ
-_BLOCK_NODES = 15            # nodes per recurrence block (half-width 3.5σ)
-_CLIP_SIGMAS = 9.5           # |h - block centre| clipped here (float32 exponents stay > -80)
+_STEP_SIGMAS = 1.0           # node spacing s / σ
+_BLOCK_NODES = 11            # nodes per recurrence block (half-width <= 5σ)
+_CLIP_SIGMAS = 9.0           # |h - block centre| clipped here (float32 exponents stay > -86)
+_CLIP_GAP = 4.0              # clipped values are >= 4σ from every node of their block
+_NEWTON32 = 1                # float32 Newton steps before the float64 check
+_NEWTON64 = 6                # float64 Newton steps at most (only on not yet converged candidates)
 _RADII_SIGMAS = (2.0, 3.0, 4.0)
 _TRUST_STEP = 2e-3           # counts
 _CHUNK = 1024                # rows per block of work (temporaries stay in L2)
-_MAX_NODES = 400             # wider rows (sparse data) go to the general path
-_NODE_BUCKETS = (6, 10, 15, 18, 22, 26, 30, 38, 45, 60, 75, 90, 120, 150, 200, 300, _MAX_NODES)
+_MAX_NODES = 200             # wider rows (sparse data) go to the general path
+_NODE_BUCKETS = (4, 6, 8, 9, 10, 11, 12, 14, 16, 20, 24, 30, 40, 50, 64, 80, 100, 150, _MAX_NODES)
 _MAX_D2K = 2.0 * math.exp(-1.5)   # max of σ²·K''(u) (at u = √3 σ)
 
 
@@ -189,7 +192,8 @@ def _solve(v: np.ndarray, lo: np.ndarray, size: int, sigma: float) -> tuple[np.n
     # Step 4. A cell's maximum exceeds its higher end by at most s²/8·max f'' <= rise, so only
     # cells with an end above f_max - 2·err - rise can hold a candidate.
     f_max = f.max(axis=1)
-    err = 3.0 * n * _STEP_SIGMAS ** 4 / 384.0 + 2.0 * n * math.exp(-18.0) + 1e-5 * f_max
+    err = (3.0 * n * _STEP_SIGMAS ** 4 / 384.0 + 2.0 * n * math.exp(-0.5 * _CLIP_GAP ** 2)
+           + 1e-5 * f_max)
     rise = _STEP_SIGMAS ** 2 / 8.0 * _MAX_D2K * n
     ends = np.maximum(f[:, :-1], f[:, 1:])
     c_row, c_cell = np.nonzero(ends >= (f_max - 2.0 * err - rise)[:, None])
@@ -210,41 +214,57 @@ def _solve(v: np.ndarray, lo: np.ndarray, size: int, sigma: float) -> tuple[np.n
         left = np.concatenate([left, (g - 1) * s])
     right = left + 2.0 * s
 
-    # Step 5: one float32 Newton step, then f, f', f'' in float64 at the result.
-    u = rel[c_row]
-    x32 = x.astype(np.float32)
-    ones32 = np.ones(n, dtype=np.float32)
-    dv = u - x32[:, None]
-    w = dv * dv
-    w *= np.float32(-0.5 * inv_s2)
-    np.exp(w, out=w)
-    s0 = w @ ones32
-    w *= dv
-    s1 = w @ ones32
-    w *= dv
-    curv = (s0 - (w @ ones32) * np.float32(inv_s2)).astype(np.float64)
-    nxt = x + s1 / np.where(curv > 0, curv, 1.0)
-    x = np.where((curv > 0) & (nxt > left) & (nxt < right), nxt, x)
+    # Step 5: float32 Newton steps, then float64 steps until the step is below _TRUST_STEP.
+    for _ in range(_NEWTON32):
+        s0, s1, curv = _moments(rel[c_row], x.astype(np.float32), inv_s2)
+        x, left, right = _newton_step(x, left, right, s1, curv)
+    vr = v[c_row] - lo[c_row][:, None]
+    s0, s1, curv = _moments(vr, x, inv_s2)
+    trusted = (curv > 0) & (np.abs(s1) < _TRUST_STEP * curv)
+    for _ in range(_NEWTON64):
+        bad = np.flatnonzero(~trusted)
+        if bad.size == 0:
+            break
+        xb, left[bad], right[bad] = _newton_step(x[bad], left[bad], right[bad], s1[bad], curv[bad])
+        x[bad] = xb
+        s0[bad], s1[bad], curv[bad] = _moments(vr[bad], xb, inv_s2)
+        trusted[bad] = (curv[bad] > 0) & (np.abs(s1[bad]) < _TRUST_STEP * curv[bad])
 
-    ones = np.ones(n)
-    dv = v[c_row] - (lo[c_row] + x)[:, None]
+    # The best candidate of each row (c_row is ascending except for the appended "none" rows).
+    if none.any():
+        order = np.argsort(c_row, kind="stable")
+        c_row, x, s0, trusted = c_row[order], x[order], s0[order], trusted[order]
+    starts = np.flatnonzero(np.concatenate([[True], c_row[1:] != c_row[:-1]]))
+    group = np.cumsum(np.concatenate([[False], c_row[1:] != c_row[:-1]]))
+    is_best = s0 == np.maximum.reduceat(s0, starts)[group]
+    modes = np.empty(rows)
+    modes[c_row[is_best]] = lo[c_row[is_best]] + x[is_best]    # ties: any of the equal ones
+    redo = np.zeros(rows, dtype=bool)
+    redo[c_row[~trusted]] = True
+    return modes, redo
+
+
+def _moments(vr: np.ndarray, x: np.ndarray, inv_s2: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """f(x) = Σw, σ²·f'(x) = Σw·dv and σ²·(-f''(x))·σ² = Σw - Σw·dv²/σ² (float64), dv = h - x."""
+    dtype = vr.dtype.type
+    ones = np.ones(vr.shape[1], dtype=dtype)
+    dv = vr - x[:, None]
     w = dv * dv
-    w *= -0.5 * inv_s2
+    w *= dtype(-0.5 * inv_s2)
     np.exp(w, out=w)
     s0 = w @ ones
     w *= dv
     s1 = w @ ones
     w *= dv
-    curv = s0 - (w @ ones) * inv_s2
-    trusted = (curv > 0) & (np.abs(s1) < _TRUST_STEP * curv)
+    curv = s0 - (w @ ones) * dtype(inv_s2)
+    return s0.astype(np.float64), s1.astype(np.float64), curv.astype(np.float64)
 
-    # The best candidate of each row.
-    order = np.lexsort((-s0, c_row))
-    first = np.ones(order.size, dtype=bool)
-    first[1:] = c_row[order[1:]] != c_row[order[:-1]]
-    best = order[first]
-    modes = np.empty(rows)
-    modes[c_row[best]] = lo[c_row[best]] + x[best]
-    redo = np.zeros(rows, dtype=bool)
-    redo[c_row[~trusted]] = True
-    return modes, redo
+
+def _newton_step(x, left, right, s1, curv):
+    """Newton step on f' (step = s1 / curv) inside the bracket, else bisection; bracket updated."""
+    up = s1 > 0                                   # f' > 0: a maximum lies to the right
+    left = np.where(up, np.maximum(left, x), left)
+    right = np.where(up, right, np.minimum(right, x))
+    nxt = x + s1 / np.where(curv > 0, curv, 1.0)
+    inside = (curv > 0) & (nxt > left) & (nxt < right)
+    return np.where(inside, nxt, 0.5 * (left + right)), left, right
