@@ -9,7 +9,7 @@ For each sorted row h (n values, counts) find the global maximiser x* of
 2. **Provable interval.** With eps(r) = exp(-r²/2σ²), f(x) <= #{i : |h_i - x| < r} + n·eps(r), so
    f(x) >= F0 needs m(r) = ceil(F0 - n·eps(r)) values within r of x: fewer than m values lie
    below h_(m-1) and above h_(n-m), so x* is in ``[h_(m-1) - r, h_(n-m) + r]`` for every r
-   (r = 2σ, 3σ, 4σ used), intersected with [min h, max h].
+   (r = 2σ, 2.5σ, 3σ used), intersected with [min h, max h].
 3. **Exact grid with derivatives.** Nodes x_g = lo + g·s (s = σ/2) in blocks of <= 9 nodes; per
    block centre c, exp(-(c + j·s - h)²/2σ²) = c_j·T0·q^j with d = h - c, T0 = exp(-d²/2σ²),
    q = exp(d·s/σ²), c_j = exp(-j²s²/2σ²): one multiply and one matrix-vector product per node
@@ -38,9 +38,8 @@ _STEP_SIGMAS = 1.0           # node spacing s / σ
 _BLOCK_NODES = 11            # nodes per recurrence block (half-width <= 5σ)
 _CLIP_SIGMAS = 9.0           # |h - block centre| clipped here (float32 exponents stay > -86)
 _CLIP_GAP = 4.0              # clipped values are >= 4σ from every node of their block
-_NEWTON32 = 1                # float32 Newton steps before the float64 check
-_NEWTON64 = 6                # float64 Newton steps at most (only on not yet converged candidates)
-_RADII_SIGMAS = (2.0, 3.0, 4.0)
+_NEWTON64 = 6                # float64 Newton steps on the candidates not converged in float32
+_RADII_SIGMAS = (2.0, 2.5, 3.0)
 _TRUST_STEP = 2e-3           # counts
 _CHUNK = 1024                # rows per block of work (temporaries stay in L2)
 _MAX_NODES = 200             # wider rows (sparse data) go to the general path
@@ -138,19 +137,18 @@ def _grid(rel: np.ndarray, size: int, sigma: float) -> tuple[np.ndarray, np.ndar
         t0 *= np.float32(-0.5 * inv_s2)
         np.exp(t0, out=t0)
         np.multiply(t0, d, out=pair[1])
-        pair_down[...] = pair
         d *= np.float32(s * inv_s2)
         q = np.exp(d, out=d)
         q_inv = np.reciprocal(q)
         sums = np.empty((g1 - g0, 2, rows), dtype=np.float32)
         sums[gc - g0] = (flat @ ones).reshape(2, rows)
         for j in range(1, max(gc - g0, g1 - 1 - gc) + 1):
+            if gc - j >= g0:
+                np.multiply(pair if j == 1 else pair_down, q_inv, out=pair_down)
+                sums[gc - g0 - j] = (flat_down @ ones).reshape(2, rows)
             if gc + j < g1:
                 pair *= q
                 sums[gc - g0 + j] = (flat @ ones).reshape(2, rows)
-            if gc - j >= g0:
-                pair_down *= q_inv
-                sums[gc - g0 - j] = (flat_down @ ones).reshape(2, rows)
         j = np.arange(g0 - gc, g1 - gc)
         c_j = np.exp(-0.5 * (j * s) ** 2 * inv_s2)
         s0 = sums[:, 0].T.astype(np.float64)
@@ -186,7 +184,8 @@ def _solve(v: np.ndarray, lo: np.ndarray, size: int, sigma: float) -> tuple[np.n
     s = _STEP_SIGMAS * sigma
     inv_s2 = 1.0 / (sigma * sigma)
     reach = _CLIP_SIGMAS * sigma
-    rel = np.clip(v - lo[:, None], -reach, (size - 1) * s + reach).astype(np.float32)
+    rel = (v - lo[:, None]).astype(np.float32)
+    np.clip(rel, np.float32(-reach), np.float32((size - 1) * s + reach), out=rel)
     f, df = _grid(rel, size, sigma)
 
     # Step 4. A cell's maximum exceeds its higher end by at most s²/8·max f'' <= rise, so only
@@ -214,31 +213,46 @@ def _solve(v: np.ndarray, lo: np.ndarray, size: int, sigma: float) -> tuple[np.n
         left = np.concatenate([left, (g - 1) * s])
     right = left + 2.0 * s
 
-    # Step 5: float32 Newton steps, then float64 steps until the step is below _TRUST_STEP.
-    for _ in range(_NEWTON32):
-        s0, s1, curv = _moments(rel[c_row], x.astype(np.float32), inv_s2)
-        x, left, right = _newton_step(x, left, right, s1, curv)
-    vr = v[c_row] - lo[c_row][:, None]
-    s0, s1, curv = _moments(vr, x, inv_s2)
-    trusted = (curv > 0) & (np.abs(s1) < _TRUST_STEP * curv)
-    for _ in range(_NEWTON64):
-        bad = np.flatnonzero(~trusted)
-        if bad.size == 0:
-            break
-        xb, left[bad], right[bad] = _newton_step(x[bad], left[bad], right[bad], s1[bad], curv[bad])
-        x[bad] = xb
-        s0[bad], s1[bad], curv[bad] = _moments(vr[bad], xb, inv_s2)
-        trusted[bad] = (curv[bad] > 0) & (np.abs(s1[bad]) < _TRUST_STEP * curv[bad])
+    # Step 5: a float32 Newton step from the cubic's maximiser, the convergence test at the
+    # result (float32: its rounding moves the step by < 1e-4 count here), then float64 steps on
+    # the few candidates not yet converged.
+    u = rel[c_row]
+    s0, s1, curv = _moments(u, x.astype(np.float32), inv_s2)
+    x, left, right = _newton_step(x, left, right, s1, curv)
+    s0, s1, curv = _moments(u, x.astype(np.float32), inv_s2)
+    trusted = _converged(s0, s1, curv)
+    bad = np.flatnonzero(~trusted)
+    if bad.size:
+        vr = v[c_row[bad]] - lo[c_row[bad]][:, None]
+        xb, lb, rb = x[bad], left[bad], right[bad]
+        s0b, s1b, cb = _moments(vr, xb, inv_s2)
+        done = _converged(s0b, s1b, cb)
+        for _ in range(_NEWTON64):
+            if done.all():
+                break
+            xn, lb, rb = _newton_step(xb, lb, rb, s1b, cb)
+            xb = np.where(done, xb, xn)
+            s0b, s1b, cb = _moments(vr, xb, inv_s2)
+            done = _converged(s0b, s1b, cb)
+        x[bad], s0[bad], trusted[bad] = xb, s0b, done
 
-    # The best candidate of each row (c_row is ascending except for the appended "none" rows).
+    # The best candidate of each row by float64 f (only rows with several candidates need it).
     if none.any():
         order = np.argsort(c_row, kind="stable")
         c_row, x, s0, trusted = c_row[order], x[order], s0[order], trusted[order]
-    starts = np.flatnonzero(np.concatenate([[True], c_row[1:] != c_row[:-1]]))
-    group = np.cumsum(np.concatenate([[False], c_row[1:] != c_row[:-1]]))
-    is_best = s0 == np.maximum.reduceat(s0, starts)[group]
+    new_row = np.concatenate([[True], c_row[1:] != c_row[:-1]])
     modes = np.empty(rows)
-    modes[c_row[is_best]] = lo[c_row[is_best]] + x[is_best]    # ties: any of the equal ones
+    if new_row.all():
+        modes[c_row] = lo[c_row] + x
+    else:
+        shared = np.flatnonzero(~new_row)
+        shared = np.union1d(shared, shared - 1)           # every candidate of a multi-candidate row
+        vr = v[c_row[shared]] - lo[c_row[shared]][:, None]
+        s0[shared] = _moments(vr, x[shared], inv_s2)[0]
+        starts = np.flatnonzero(new_row)
+        group = np.cumsum(new_row) - 1
+        is_best = s0 == np.maximum.reduceat(s0, starts)[group]
+        modes[c_row[is_best]] = lo[c_row[is_best]] + x[is_best]    # ties: any of the equal ones
     redo = np.zeros(rows, dtype=bool)
     redo[c_row[~trusted]] = True
     return modes, redo
@@ -260,11 +274,16 @@ def _moments(vr: np.ndarray, x: np.ndarray, inv_s2: float) -> tuple[np.ndarray, 
     return s0.astype(np.float64), s1.astype(np.float64), curv.astype(np.float64)
 
 
+def _converged(s0, s1, curv) -> np.ndarray:
+    """Newton step |s1 / curv| below _TRUST_STEP where f is not nearly flat (curv >= 1e-3·f)."""
+    return (curv >= 1e-3 * s0) & (np.abs(s1) < _TRUST_STEP * curv)
+
+
 def _newton_step(x, left, right, s1, curv):
     """Newton step on f' (step = s1 / curv) inside the bracket, else bisection; bracket updated."""
     up = s1 > 0                                   # f' > 0: a maximum lies to the right
     left = np.where(up, np.maximum(left, x), left)
     right = np.where(up, right, np.minimum(right, x))
     nxt = x + s1 / np.where(curv > 0, curv, 1.0)
-    inside = (curv > 0) & (nxt > left) & (nxt < right)
+    inside = (curv > 0) & (nxt >= left) & (nxt <= right)
     return np.where(inside, nxt, 0.5 * (left + right)), left, right
