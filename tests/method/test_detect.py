@@ -7,6 +7,7 @@ import pytest
 from tofprox.errors import ConfigError, OutOfRangeError
 from tofprox.method import (BinDistanceMap, Calibration, DetectionParams, Detector, GridSpec,
                             InvalidInputError, ReferenceModel)
+from tofprox.method._peaks import subbin_peaks
 
 BINS = np.arange(128)
 
@@ -200,3 +201,185 @@ def test_scattered_model_uses_delaunay_and_flags_outside_hull(robot_mean):
         Detector(model, DetectionParams(calibrate=False, interpolation="kuhn"))
     nearest = Detector(model, DetectionParams(calibrate=False, interpolation="nearest"))
     assert nearest.detect(rng.poisson(robot_mean(q[None])[0]), q + [2.0, 0, 0]).out_of_range
+
+
+# ------------------------------------------------------------------ fast paths = the literal method
+def _random_raw_model(rng, grid, zero_var_bins=()):
+    """Un-preprocessed model with smooth, pose-dependent M and V (some V bins 0: floor binds)."""
+    P = grid.n_poses
+    w = RAW.window[1] - RAW.window[0] + 1
+    M = BASE + 50.0 * rng.normal(size=(P, w))
+    V = rng.uniform(50.0, 200.0, size=(P, w))
+    V[:, list(zero_var_bins)] = 0.0
+    return ReferenceModel(J=grid.nodes(), M=M, V=V, joint_indices=grid.joints, bins=RAW.window,
+                          m1_raw=np.full(128, BASE), j1=grid.nodes()[0],
+                          preprocessing={"preprocess": False, "kde_sigma": 5.0}, scale_counts=1.0,
+                          n_frames=np.full(P, 50), grid=grid)
+
+
+def _random_frames(rng, grid, n):
+    """Frames near BASE with 0-2 objects each (some at the trim edges); every 9th q out of range."""
+    lo, hi = np.array(grid.start), np.array(grid.stop)
+    q = np.zeros((n, 6))
+    q[:, 3:] = lo + (hi - lo) * rng.random((n, 3))
+    q[::9, 3 + rng.integers(0, 3)] += rng.choice([-1.0, 1.0]) * 2.0
+    H = BASE + 10.0 * rng.normal(size=(n, 128))
+    for i in range(n):
+        for _ in range(rng.integers(0, 3)):
+            first = int(rng.choice([15, 74, rng.integers(16, 73)]))
+            last = min(80, first + int(rng.integers(2, 9)))
+            H[i, first:last + 1] += rng.uniform(100, 900, last - first + 1)
+    return H, q
+
+
+def _literal_detection(model, params, h, q, calibration=None):
+    """One frame through the method's steps, written out plainly (no blocks, no fast paths).
+
+    Returns ``(p, [(first, last, peak, distance, position), ...] nearest first)``, or None if q
+    is out of range.
+    """
+    if calibration is not None:
+        h = h + calibration.h_calib
+    w0, w1 = params.window
+    t0, t1 = params.detection_bins
+    x = h[w0:w1 + 1]
+    t = x[t0 - w0:t1 - w0 + 1]
+    try:
+        mu, var = model.expected(q)
+    except OutOfRangeError:
+        return None
+    mu, var = mu[t0 - w0:t1 - w0 + 1], var[t0 - w0:t1 - w0 + 1]
+    p = np.exp(-(t - mu) ** 2 / (2.0 * np.maximum(var, params.variance_floor_counts2)))
+    segs, i = [], 0
+    flags = list(p < params.t) + [False]
+    while i < len(p):
+        if not flags[i]:
+            i += 1
+            continue
+        s = i
+        while flags[i]:
+            i += 1
+        if i - s >= params.c:
+            peak = s + int(np.argmax(t[s:i]))
+            pos = float(subbin_peaks(x[None], np.array([0]), np.array([peak + t0 - w0]),
+                                     params.subbin_peak)[0]) + w0
+            segs.append((s + t0, i - 1 + t0, peak + t0, params.bin_to_distance.distance_m(pos), pos))
+    return p, sorted(segs, key=lambda seg: seg[3])
+
+
+def _assert_same_likelihood(got, want):
+    """p agrees to rounding: compared as exponents -log p, so a last-bit difference in mu (BLAS
+    dot vs multiply-add) does not count as relative error at p ~ 1e-165."""
+    with np.errstate(divide="ignore"):
+        np.testing.assert_allclose(-np.log(got), -np.log(want), rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("subbin", ["none", "parabolic", "spline"])
+@pytest.mark.parametrize("calibrated", [False, True])
+def test_batch_and_single_frame_follow_the_literal_method(subbin, calibrated):
+    rng = np.random.default_rng(11 + calibrated)
+    grid = GridSpec((3, 4, 5), (0.0, -0.5, 0.2), (0.5, 0.25, 0.4), (3, 4, 3))
+    model = _random_raw_model(rng, grid, zero_var_bins=(30, 31, 32, 33, 60))
+    params = DetectionParams(preprocess=False, calibrate=calibrated, subbin_peak=subbin,
+                             bin_to_distance=BinDistanceMap(0.0139, -0.18))
+    cal = Calibration(rng.normal(0, 5.0, 128), boot_counter=2) if calibrated else None
+    det = Detector(model, params, cal)
+    H, q = _random_frames(rng, grid, 700)              # > one block of rows
+    batch = det.detect(H, q)
+    assert len(batch) == 700 and batch.out_of_range.sum() > 50 and batch.detected.sum() > 200
+    n_two = 0
+    for i in range(700):
+        want = _literal_detection(model, params, H[i], q[i], cal)
+        one = det.detect(H[i], q[i])
+        for got in (batch[i], one):
+            if want is None:
+                assert got.out_of_range and got.distance_m is None and got.segments == ()
+                assert np.isnan(got.p).all()
+                continue
+            p, segs = want
+            _assert_same_likelihood(got.p, p)
+            assert [s[:3] for s in got.segments] == [s[:3] for s in segs]
+            np.testing.assert_allclose([s[3:] for s in got.segments], [s[3:] for s in segs],
+                                       rtol=1e-12)
+            if segs:
+                assert got.distance_m == pytest.approx(segs[0][3], rel=1e-12)
+            else:
+                assert got.distance_m is None
+        n_two += len(batch[i].segments) >= 2
+        _assert_same_likelihood(one.p, batch.p[i])
+        assert one.segments == batch[i].segments
+    assert n_two > 20
+
+
+def test_batch_segment_table_and_lazy_segments():
+    rng = np.random.default_rng(12)
+    grid = GridSpec((3, 4, 5), (0.0, -0.5, 0.2), (0.5, 0.25, 0.4), (3, 4, 3))
+    det = Detector(_random_raw_model(rng, grid), RAW)
+    H, q = _random_frames(rng, grid, 300)
+    batch = det.detect(H, q)
+    table = batch.segment_table
+    assert "segments" not in vars(batch)                     # not built until asked for
+    segments = batch.segments
+    assert batch.segments is segments and len(segments) == 300
+    flat = [(i, *s) for i, segs in enumerate(segments) for s in segs]
+    assert flat == list(zip(*(a.tolist() for a in table)))
+    assert [d.segments for d in batch] == segments
+    for i, segs in enumerate(segments):
+        assert list(segs) == sorted(segs, key=lambda s: s.distance_m)
+        assert (batch.distance_m[i] == segs[0].distance_m) if segs else np.isnan(batch.distance_m[i])
+    empty = det.detect(np.zeros((0, 128)), np.zeros((0, 6)))
+    assert len(empty) == 0 and empty.segments == [] and empty.p.shape == (0, 66)
+
+
+def test_floor_binds_only_where_the_variance_is_below_it():
+    rng = np.random.default_rng(13)
+    grid = GridSpec((3, 4, 5), (0.0, -0.5, 0.2), (0.5, 0.25, 0.4), (3, 4, 3))
+    model = _random_raw_model(rng, grid, zero_var_bins=(39,))   # window column 39 = bin 40
+    params = DetectionParams(preprocess=False, calibrate=False, variance_floor_counts2=4.0)
+    q = np.array([0.0, 0.0, 0.0, 0.3, 0.1, 0.5])
+    mu, var = model.expected(q)
+    h = np.full(128, BASE)
+    h[1:81] = mu + 3.0                                       # 3 counts above the mean everywhere
+    d = Detector(model, params).detect(h, q)
+    assert d.p[40 - 15] == pytest.approx(np.exp(-9.0 / 8.0), rel=1e-12)   # var 0 -> floor 4
+    np.testing.assert_allclose(np.delete(d.p, 25), np.exp(-9.0 / (2 * np.delete(var[14:], 25))), rtol=1e-12)
+
+
+@pytest.mark.parametrize("hist, q, match", [
+    (np.full((3, 128), np.inf), np.zeros((3, 6)), "NaN or infinite counts"),
+    (np.zeros(128), np.array([0.0, 0, 0, np.nan, 0, 0]), "NaN or infinite joint"),
+    (np.zeros((2, 128)), np.array([[0.0, 0, 0, 0, np.inf, 0]] * 2), "NaN or infinite joint"),
+    (np.zeros(128), np.zeros((2, 6)), "2 rows"),
+    (np.zeros((1, 128)), np.zeros(5), r"\(6,\)"),
+    (np.zeros(128, dtype=np.float32) + np.float32("nan"), Q, "NaN"),
+    (np.zeros(129), Q, r"\(129,\)"),
+])
+def test_more_wrong_inputs_give_clear_messages(hist, q, match):
+    with pytest.raises(InvalidInputError, match=match):
+        Detector(_raw_model(), RAW).detect(hist, q)
+
+
+def test_nan_outside_the_model_joints_is_ignored_and_int_inputs_work():
+    det = Detector(_raw_model(), RAW)
+    h = _hist([(30, 35, 500)])
+    q = Q.copy()
+    q[0] = np.nan                                  # joint 1 is not one of the model's joints
+    ref = det.detect(h, Q)
+    assert det.detect(h, q).segments == ref.segments
+    as_int = det.detect(h.astype(np.int64), Q)
+    assert as_int.segments == ref.segments and as_int.p.dtype == np.float64
+    assert det.detect(h.tolist(), Q.tolist()).segments == ref.segments
+    batch = det.detect(np.stack([h, h]).astype(np.uint32), np.stack([Q, Q]).astype(np.float32))
+    assert batch[1].segments == det.detect(h, Q.astype(np.float32)).segments
+
+
+def test_flat_topped_segment_peaks_at_its_first_maximum_in_batch_and_single():
+    det = Detector(_raw_model(), RAW)
+    H = np.full((600, 128), BASE)
+    H[:, 40:46] += 500.0                                     # six equal maxima: argmax takes the first
+    H[::2, 60:64] += [300.0, 700.0, 700.0, 300.0]
+    batch = det.detect(H, np.tile(Q, (600, 1)))
+    for i in (0, 1, 299, 598, 599):
+        segs = batch[i].segments
+        assert segs == det.detect(H[i], Q).segments
+        assert [s.peak_bin for s in segs] == ([40, 61] if i % 2 == 0 else [40])

@@ -125,3 +125,54 @@ def test_kuhn_single_query_path_matches_batch(grid):
         np.testing.assert_allclose(weights @ values[verts], blend(values, v[i:i + 1], w[i:i + 1])[0],
                                    atol=1e-12)
     assert kuhn.locate_one(np.array(grid.stop) + [0, 0.01, 0]) is None
+
+
+def test_kuhn_single_query_gives_the_same_numbers_as_the_batch(grid):
+    """Bit for bit, including ties between fractions (nodes, cell faces, equal offsets)."""
+    rng = np.random.default_rng(8)
+    kuhn = KuhnInterpolator(grid)
+    step = np.array(grid.step)
+    ties = np.array(grid.start) + step * (np.array([1, 2, 1]) + 0.25)          # all fractions equal
+    faces = np.array(grid.start) + step * np.array([1.5, 2.0, 0.75])           # one fraction zero
+    q = np.concatenate([_inside_queries(grid, 300, rng), grid.nodes(), [ties, faces, grid.stop]])
+    v, w, inside = kuhn.locate(q)
+    assert inside.all()
+    for i, qi in enumerate(q):
+        for query in (qi, qi.tolist()):                      # an array or a list of floats
+            verts, weights = kuhn.locate_one(query)
+            assert verts == v[i].tolist()
+            np.testing.assert_array_equal(weights, w[i])
+    for outside in (np.array(grid.start) - [1e-6, 0, 0], np.array(grid.stop) + [0, 0, 1e-6]):
+        assert kuhn.locate_one(outside) is None and not kuhn.locate(outside[None])[2][0]
+    with pytest.raises(ValueError, match="3 joint angles"):
+        kuhn.locate_one([0.0, 0.0])
+
+
+@pytest.mark.parametrize("n, k, width", [(1, 4, 7), (3000, 4, 132), (500, 1, 5), (700, 3, 0)])
+def test_blend_equals_the_gather_einsum(n, k, width):
+    """Blocked take + multiply-add gives exactly the einsum over the (N, k, b) gather."""
+    rng = np.random.default_rng(n + k)
+    shape = (40, width) if width else (40,)
+    values = rng.normal(size=shape)
+    vertices = rng.integers(0, 40, (n, k))
+    weights = rng.dirichlet(np.ones(k), n)
+    expected = np.einsum("nk,nk...->n...", weights, values[vertices])
+    # (einsum reduces a 1-D gather in another order, so per-pose scalars agree to rounding only)
+    def same(a, b):
+        if width:
+            np.testing.assert_array_equal(a, b)
+        else:
+            np.testing.assert_allclose(a, b, rtol=1e-13)
+    same(blend(values, vertices, weights), expected)
+    out = np.full((n,) + shape[1:], np.nan)
+    assert blend(values, vertices, weights, out=out) is out
+    same(out, expected)
+
+
+def test_blend_refuses_vertices_outside_the_values():
+    values = np.zeros((5, 3))
+    with pytest.raises(IndexError, match="5 poses"):
+        blend(values, np.array([[0, 5]]), np.array([[0.5, 0.5]]))
+    with pytest.raises(IndexError):
+        blend(values, np.array([[-1, 0]]), np.array([[0.5, 0.5]]))
+    assert blend(values, np.zeros((0, 2), dtype=np.intp), np.zeros((0, 2))).shape == (0, 3)

@@ -185,9 +185,16 @@ class Detector:
         self._MV = np.ascontiguousarray(np.concatenate(
             [model.M[:, self._cols], -2.0 * model.V[:, self._cols]], axis=1), dtype=np.float64)
         self._neg2_floor = -2.0 * self.variance_floor
+        # The interpolated variance is a convex combination of rows of V (weights >= 0 summing to
+        # 1 within rounding). If every V clears the floor by far more than rounding error, the
+        # floor cannot bind and its min() is skipped (same result, one operation less).
+        self._floor_binds = not float(np.min(model.V[:, self._cols])) > self.variance_floor * (1 + 1e-9)
         # 0-d arrays: numpy ufuncs take them faster than Python floats (single-frame path).
         self._neg2_floor_0d = np.array(self._neg2_floor)
         self._t_0d = np.array(float(params.t))
+        self._c = int(params.c)
+        self._window = slice(params.window[0], params.window[1] + 1)
+        self._preprocess = bool(params.preprocess)
         self._h_calib = None if self.calibration is None else self.calibration.h_calib
         # The calibration offset over the preprocessing window (the only bins that are used).
         self._calib_w = None if self._h_calib is None else np.ascontiguousarray(
@@ -255,7 +262,7 @@ class Detector:
         flags = np.zeros((rows_blk, b + 2), dtype=bool)     # False padding on both sides
         edges = np.empty((rows_blk, b + 1), dtype=bool)
         found_r, found_c = [], []
-        t, neg2_floor = self.params.t, self._neg2_floor
+        t, neg2_floor, floor_binds = self.params.t, self._neg2_floor, self._floor_binds
         for r0 in range(0, n, rows_blk):
             r1 = min(n, r0 + rows_blk)
             k = r1 - r0
@@ -263,14 +270,16 @@ class Detector:
             d = p[r0:r1]
             np.subtract(T[r0:r1], acc[:, :b], out=d)
             np.multiply(d, d, out=d)
-            neg2_var = np.minimum(acc[:, b:], neg2_floor, out=acc[:, b:])
-            np.divide(d, neg2_var, out=d)
+            if floor_binds:
+                np.minimum(acc[:, b:], neg2_floor, out=acc[:, b:])
+            np.divide(d, acc[:, b:], out=d)
             np.exp(d, out=d)
             if runs:
                 np.less(d, t, out=flags[:k, 1:-1])
                 np.not_equal(flags[:k, 1:], flags[:k, :-1], out=edges[:k])
-                r, c = np.nonzero(edges[:k])
-                if len(r):
+                flat = edges[:k].ravel().nonzero()[0]      # 1-D nonzero: ~10x faster than 2-D
+                if len(flat):
+                    r, c = np.divmod(flat, b + 1)
                     found_r.append(r + r0)
                     found_c.append(c)
         all_inside = bool(inside.all())
@@ -295,11 +304,10 @@ class Detector:
 
         ``found`` is ``(vertices, weights)`` of q, or None when q is out of range.
         """
-        w0, w1 = self.params.window
-        x = h[w0:w1 + 1]
+        x = h[self._window]
         if self._calib_w is not None:
             x = x + self._calib_w
-        if self.params.preprocess:
+        if self._preprocess:
             x = x - kde_mode_1d(x, self.params.kde_sigma)
             l1 = float(np.abs(x).sum())
             if not l1 > 0:
@@ -311,19 +319,20 @@ class Detector:
             return Detection(None, (), np.full(self._b, np.nan), self._first, True)
         vertices, w = found
         b = self._b
-        mv = w @ self._MV.take(vertices, axis=0)        # (2b,): mean, then -2 x variance
+        mv = np.dot(w, self._MV.take(vertices, axis=0))     # (2b,): mean, then -2 x variance
         p = np.subtract(t, mv[:b])
         np.multiply(p, p, out=p)
-        np.divide(p, np.minimum(mv[b:], self._neg2_floor_0d), out=p)
+        np.divide(p, np.minimum(mv[b:], self._neg2_floor_0d) if self._floor_binds else mv[b:], out=p)
         np.exp(p, out=p)
-        if not p[p.argmin()] < self.params.t:       # nothing flagged (argmin: cheaper than any())
+        flagged = np.less(p, self._t_0d).nonzero()[0]
+        if len(flagged) < self._c:                  # too few flagged bins for any segment
             return Detection(None, (), p, self._first, False)
-        return Detection(*self._segments_one(x, t, p), p, self._first, False)
+        return Detection(*self._segments_one(x, t, flagged.tolist()), p, self._first, False)
 
-    def _segments_one(self, x: np.ndarray, t: np.ndarray, p: np.ndarray) -> tuple[float | None, tuple]:
-        """``(closest distance, segments nearest first)`` of one frame (same rules as the batch)."""
-        flagged = np.less(p, self._t_0d).nonzero()[0].tolist()
-        c = self.params.c
+    def _segments_one(self, x: np.ndarray, t: np.ndarray, flagged: list[int]) -> tuple[float | None, tuple]:
+        """``(closest distance, segments nearest first)`` of one frame from its flagged columns
+        of t, in increasing order (same rules as the batch)."""
+        c = self._c
         found = []
         start = prev = flagged[0]
         for i in flagged[1:]:

@@ -246,9 +246,9 @@ class KuhnInterpolator:
         if len(q) != len(axes):
             raise ValueError(f"locate_one needs {len(axes)} joint angles, got {len(q)}")
         floor = math.floor
-        frac = []
+        keyed = []                                # (fraction, -axis, stride) per axis
         vertex = 0
-        for qa, (start, inv_step, lo, hi, max_base, stride) in zip(q, axes):
+        for a, (qa, (start, inv_step, lo, hi, max_base, stride)) in enumerate(zip(q, axes)):
             u = (qa - start) * inv_step
             if not lo <= u <= hi:
                 return None
@@ -258,18 +258,17 @@ class KuhnInterpolator:
             elif base > max_base:
                 base = max_base
             f = u - base
-            frac.append(0.0 if f < 0.0 else (1.0 if f > 1.0 else f))
+            keyed.append((0.0 if f < 0.0 else (1.0 if f > 1.0 else f), -a, stride))
             vertex += base * stride
-        # Largest fraction first; ties keep axis order (stable, as argsort(-frac, "stable")).
-        order = sorted(range(len(axes)), key=frac.__getitem__, reverse=True)
+        # Largest fraction first; ties in axis order (as argsort(-frac, kind="stable")).
+        keyed.sort(reverse=True)
         vertices = [vertex]
         weights = []
         prev = 1.0
-        for a in order:
-            f = frac[a]
+        for f, _, stride in keyed:
             weights.append(prev - f)
             prev = f
-            vertex += axes[a][5]
+            vertex += stride
             vertices.append(vertex)
         weights.append(prev)
         return vertices, np.array(weights)

@@ -2,9 +2,9 @@
 """Input checks shared by the method: shapes, dtypes, finiteness, with messages that say the fix.
 
 The checks sit on the single-frame hot path, so they use few numpy calls: the dtype kind decides
-"numeric" (``b`` = bool is not in ``iuf``), integer arrays skip the finiteness scan, and float
-arrays are first summed (a NaN or infinity anywhere makes the sum non-finite; only a sum that is
-not finite pays for the exact element-wise check).
+"numeric" (``b`` = bool is not in ``iuf``), integer arrays skip the finiteness scan, and a single
+float row is first reduced to one number (a NaN or infinity anywhere makes it non-finite; only
+then is the exact element-wise check run).
 """
 
 from __future__ import annotations
@@ -33,10 +33,14 @@ def _check_numeric(name: str, arr: np.ndarray) -> None:
 
 
 def _all_finite(arr: np.ndarray) -> bool:
-    """True if every element of the float64 array is finite (one reduction when it is)."""
-    if math.isfinite(np.add.reduce(arr, axis=None)):
+    """True if every element of the float64 array is finite.
+
+    For one row, ``arr.dot(arr)`` (the cheapest numpy reduction) is finite iff every value is
+    finite, unless a square overflows (|x| > 1e154); only then is the exact check needed.
+    """
+    if arr.ndim == 1 and math.isfinite(arr.dot(arr)):
         return True
-    return bool(np.isfinite(arr).all())     # the sum overflowed, or a value is NaN/inf
+    return bool(np.isfinite(arr).all())
 
 
 def _float_histograms(arr: np.ndarray, n_bins: int, name: str, shape: tuple) -> np.ndarray:
@@ -119,8 +123,7 @@ def joint_state_values(q, joint_indices: tuple[int, ...], name: str = "q") -> li
     values = arr.tolist()
     if len(values) == 6 and n != 6:
         values = [values[j] for j in joint_indices]
-    values = [float(v) for v in values]
-    for v in values:
-        if not math.isfinite(v):
-            raise _not_finite_joints(name)
+    # A NaN or infinity makes the sum non-finite; only then (or on overflow) check one by one.
+    if not math.isfinite(sum(values)) and not all(map(math.isfinite, values)):
+        raise _not_finite_joints(name)
     return values
