@@ -217,8 +217,12 @@ def _solve(v: np.ndarray, lo: np.ndarray, size: int, sigma: float) -> tuple[np.n
     # result (float32: its rounding moves the step by < 1e-4 count here), then float64 steps on
     # the few candidates not yet converged.
     u = rel[c_row]
-    s0, s1, curv = _moments(u, x.astype(np.float32), inv_s2)
-    x, left, right = _newton_step(x, left, right, s1, curv)
+    s0, s1, curv, s3 = _moments(u, x.astype(np.float32), inv_s2, third=True)
+    # Halley's step on f' (cubic convergence; the cubic's maximiser is ~0.03 count off): a Newton
+    # step with the curvature corrected by the third derivative, curv - s1·(s3/σ² - 3·s1)/(2σ²·curv).
+    corr = curv - s1 * (s3 * inv_s2 - 3.0 * s1) * (0.5 * inv_s2) / np.where(curv > 0, curv, 1.0)
+    halley = (curv > 0) & (corr > 0.5 * curv)
+    x, left, right = _newton_step(x, left, right, s1, np.where(halley, corr, curv))
     s0, s1, curv = _moments(u, x.astype(np.float32), inv_s2)
     trusted = _converged(s0, s1, curv)
     bad = np.flatnonzero(~trusted)
@@ -258,8 +262,11 @@ def _solve(v: np.ndarray, lo: np.ndarray, size: int, sigma: float) -> tuple[np.n
     return modes, redo
 
 
-def _moments(vr: np.ndarray, x: np.ndarray, inv_s2: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """f(x) = Σw, σ²·f'(x) = Σw·dv and σ²·(-f''(x))·σ² = Σw - Σw·dv²/σ² (float64), dv = h - x."""
+def _moments(vr: np.ndarray, x: np.ndarray, inv_s2: float, third: bool = False):
+    """Σw, Σw·dv and curv = Σw - Σw·dv²/σ² (and Σw·dv³ if third) as float64; dv = h - x.
+
+    w = exp(-dv²/2σ²), so f = Σw, σ²·f' = Σw·dv, σ⁴·f'' = -curv·σ². Computed in vr's dtype.
+    """
     dtype = vr.dtype.type
     ones = np.ones(vr.shape[1], dtype=dtype)
     dv = vr - x[:, None]
@@ -270,8 +277,12 @@ def _moments(vr: np.ndarray, x: np.ndarray, inv_s2: float) -> tuple[np.ndarray, 
     w *= dv
     s1 = w @ ones
     w *= dv
-    curv = s0 - (w @ ones) * dtype(inv_s2)
-    return s0.astype(np.float64), s1.astype(np.float64), curv.astype(np.float64)
+    curv = (s0 - (w @ ones) * dtype(inv_s2)).astype(np.float64)
+    out = s0.astype(np.float64), s1.astype(np.float64), curv
+    if third:
+        w *= dv
+        out += ((w @ ones).astype(np.float64),)
+    return out
 
 
 def _converged(s0, s1, curv) -> np.ndarray:
