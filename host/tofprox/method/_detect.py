@@ -258,7 +258,7 @@ class Detector:
         p = np.empty((n, b))
         rows_blk = max(1, min(n, _BLOCK_ROWS))
         mv = np.empty((rows_blk, 2 * b))
-        work = np.empty((rows_blk, 2 * b))
+        work = np.empty((rows_blk * vertices.shape[1], 2 * b))
         flags = np.zeros((rows_blk, b + 2), dtype=bool)     # False padding on both sides
         edges = np.empty((rows_blk, b + 1), dtype=bool)
         found_r, found_c = [], []
@@ -266,7 +266,7 @@ class Detector:
         for r0 in range(0, n, rows_blk):
             r1 = min(n, r0 + rows_blk)
             k = r1 - r0
-            acc = blend_into(self._MV, vertices[r0:r1], weights[r0:r1], mv[:k], work[:k])
+            acc = blend_into(self._MV, vertices[r0:r1], weights[r0:r1], mv[:k], work)
             d = p[r0:r1]
             np.subtract(T[r0:r1], acc[:, :b], out=d)
             np.multiply(d, d, out=d)

@@ -137,7 +137,7 @@ class GridSpec:
 
 
 #: Bytes of gathered rows per block in :func:`blend` (keeps the temporaries in L2 cache).
-_BLEND_BLOCK_BYTES = 256 * 1024
+_BLEND_BLOCK_BYTES = 512 * 1024
 
 
 def blend(values: np.ndarray, vertices: np.ndarray, weights: np.ndarray,
@@ -153,9 +153,9 @@ def blend(values: np.ndarray, vertices: np.ndarray, weights: np.ndarray,
 
     Notes
     -----
-    One ``np.take`` row gather and one multiply-add per vertex, in blocks of rows that stay in
-    cache, instead of the (N, k, b) fancy-index gather + einsum. The sum runs over k in order,
-    the same arithmetic as ``np.einsum("nk,nkb->nb", weights, values[vertices])``.
+    The same arithmetic as ``np.einsum("nk,nkb->nb", weights, values[vertices])``, in blocks of
+    rows whose gather stays in cache (one unbuffered ``np.take`` per block) instead of one
+    (N, k, b) gather of the whole batch.
 
     Raises
     ------
@@ -163,35 +163,32 @@ def blend(values: np.ndarray, vertices: np.ndarray, weights: np.ndarray,
         If a vertex index is outside ``values`` (``locate`` never gives one).
     """
     values = np.asarray(values)
-    n = len(vertices)
+    n, k = vertices.shape
     if out is None:
         out = np.empty((n,) + values.shape[1:], dtype=np.result_type(values, weights))
     if n and not 0 <= vertices.min() <= vertices.max() < len(values):
         raise IndexError(f"blend: vertex indices span [{vertices.min()}, {vertices.max()}] but there "
                          f"are {len(values)} poses")
-    block = max(1, _BLEND_BLOCK_BYTES // max(1, out[:1].nbytes))
-    work = np.empty((min(block, n),) + values.shape[1:], dtype=out.dtype)
+    block = max(1, _BLEND_BLOCK_BYTES // max(1, k * out[:1].nbytes))
+    work = np.empty((min(block, n) * k,) + values.shape[1:], dtype=values.dtype)
     for r0 in range(0, n, block):
         r1 = min(n, r0 + block)
-        blend_into(values, vertices[r0:r1], weights[r0:r1], out[r0:r1], work[:r1 - r0])
+        blend_into(values, vertices[r0:r1], weights[r0:r1], out[r0:r1], work)
     return out
 
 
 def blend_into(values: np.ndarray, vertices: np.ndarray, weights: np.ndarray, out: np.ndarray,
                work: np.ndarray) -> np.ndarray:
-    """:func:`blend` of one block of rows into ``out``, with a scratch array ``work`` (same shape).
+    """:func:`blend` of one block of n rows into ``out``, gathering into ``work``.
 
-    Indices are not checked (the caller guarantees ``0 <= vertices < len(values)``): the
-    gathers use ``mode="clip"``, which numpy does not buffer.
+    ``work`` is scratch of at least ``n * k`` rows shaped like ``values``' rows. Indices are not
+    checked (the caller guarantees ``0 <= vertices < len(values)``): the gather uses
+    ``mode="clip"``, which numpy does not buffer.
     """
-    w = weights.reshape(weights.shape + (1,) * (values.ndim - 1))
-    np.take(values, vertices[:, 0], axis=0, out=out, mode="clip")
-    np.multiply(out, w[:, 0], out=out)
-    for j in range(1, vertices.shape[1]):
-        np.take(values, vertices[:, j], axis=0, out=work, mode="clip")
-        np.multiply(work, w[:, j], out=work)
-        np.add(out, work, out=out)
-    return out
+    n, k = vertices.shape
+    gathered = work[:n * k]
+    np.take(values, vertices.reshape(-1), axis=0, out=gathered, mode="clip")
+    return np.einsum("nk,nk...->n...", weights, gathered.reshape((n, k) + values.shape[1:]), out=out)
 
 
 class KuhnInterpolator:
