@@ -141,14 +141,15 @@ def _grid(rel: np.ndarray, size: int, sigma: float) -> tuple[np.ndarray, np.ndar
         q = np.exp(d, out=d)
         q_inv = np.reciprocal(q)
         sums = np.empty((g1 - g0, 2, rows), dtype=np.float32)
-        sums[gc - g0] = (flat @ ones).reshape(2, rows)
+        flat_sums = sums.reshape(g1 - g0, 2 * rows)
+        np.matmul(flat, ones, out=flat_sums[gc - g0])
         for j in range(1, max(gc - g0, g1 - 1 - gc) + 1):
             if gc - j >= g0:
                 np.multiply(pair if j == 1 else pair_down, q_inv, out=pair_down)
-                sums[gc - g0 - j] = (flat_down @ ones).reshape(2, rows)
+                np.matmul(flat_down, ones, out=flat_sums[gc - g0 - j])
             if gc + j < g1:
                 pair *= q
-                sums[gc - g0 + j] = (flat @ ones).reshape(2, rows)
+                np.matmul(flat, ones, out=flat_sums[gc - g0 + j])
         j = np.arange(g0 - gc, g1 - gc)
         c_j = np.exp(-0.5 * (j * s) ** 2 * inv_s2)
         s0 = sums[:, 0].T.astype(np.float64)
@@ -268,21 +269,19 @@ def _moments(vr: np.ndarray, x: np.ndarray, inv_s2: float, third: bool = False):
     w = exp(-dv²/2σ²), so f = Σw, σ²·f' = Σw·dv, σ⁴·f'' = -curv·σ². Computed in vr's dtype.
     """
     dtype = vr.dtype.type
-    ones = np.ones(vr.shape[1], dtype=dtype)
+    k, n = vr.shape
+    powers = np.empty((4 if third else 3, k, n), dtype=dtype)
     dv = vr - x[:, None]
-    w = dv * dv
+    w = powers[0]
+    np.multiply(dv, dv, out=w)
     w *= dtype(-0.5 * inv_s2)
+    np.maximum(w, dtype(-80.0), out=w)        # no float32 subnormals (slow) from far values
     np.exp(w, out=w)
-    s0 = w @ ones
-    w *= dv
-    s1 = w @ ones
-    w *= dv
-    curv = (s0 - (w @ ones) * dtype(inv_s2)).astype(np.float64)
-    out = s0.astype(np.float64), s1.astype(np.float64), curv
-    if third:
-        w *= dv
-        out += ((w @ ones).astype(np.float64),)
-    return out
+    for p in range(1, powers.shape[0]):
+        np.multiply(powers[p - 1], dv, out=powers[p])
+    sums = (powers.reshape(-1, n) @ np.ones(n, dtype=dtype)).reshape(-1, k).astype(np.float64)
+    curv = sums[0] - sums[2] * inv_s2
+    return (sums[0], sums[1], curv, sums[3]) if third else (sums[0], sums[1], curv)
 
 
 def _converged(s0, s1, curv) -> np.ndarray:
