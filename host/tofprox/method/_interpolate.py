@@ -209,6 +209,7 @@ class KuhnInterpolator:
         c = np.array(grid.count)
         self._strides = np.array([int(np.prod(c[a + 1:])) for a in range(len(c))], dtype=np.intp)
         self._tol = RANGE_TOL_RAD * self._inv_step
+        self._lo, self._hi = -self._tol, self._upper + self._tol      # inside range of u, cell units
         # Per axis, as Python numbers for locate_one: (start, 1/step, lowest u, highest u,
         # highest cell base, flat-index stride).
         self._axes = tuple(zip(self._start.tolist(), self._inv_step.tolist(), (-self._tol).tolist(),
@@ -218,9 +219,17 @@ class KuhnInterpolator:
     def locate(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Vertices (N, d+1), weights (N, d+1) and inside mask (N,) for joint states q (N, d), rad."""
         u = (q - self._start) * self._inv_step
-        inside = ((u >= -self._tol) & (u <= self._upper + self._tol)).all(axis=1)
-        base = np.clip(np.floor(u), 0, self._max_base).astype(np.intp)
-        frac = np.clip(u - base, 0.0, 1.0)
+        ok = (u >= self._lo) & (u <= self._hi)
+        inside = ok[:, 0].copy()
+        for a in range(1, ok.shape[1]):           # column by column: .all(axis=1) is slow on short rows
+            inside &= ok[:, a]
+        cell = np.floor(u)                         # clipped to a valid cell (the last cell at the top edge)
+        np.maximum(cell, 0.0, out=cell)
+        np.minimum(cell, self._max_base, out=cell)
+        base = cell.astype(np.intp)
+        frac = np.subtract(u, cell, out=u)
+        np.maximum(frac, 0.0, out=frac)
+        np.minimum(frac, 1.0, out=frac)
         order = np.argsort(-frac, axis=1, kind="stable")
         f_sorted = np.take_along_axis(frac, order, axis=1)
         n = q.shape[0]
