@@ -44,7 +44,6 @@ _TRUST_STEP = 2e-3           # counts
 _CHUNK = 1024                # rows per block of work (temporaries stay in L2)
 _MAX_NODES = 200             # wider rows (sparse data) go to the general path
 _NODE_BUCKETS = (4, 6, 8, 9, 10, 11, 12, 14, 16, 20, 24, 30, 40, 50, 64, 80, 100, 150, _MAX_NODES)
-_MAX_D2K = 2.0 * math.exp(-1.5)   # max of σ²·K''(u) (at u = √3 σ)
 
 
 def kde_mode_sorted(v, sigma: float) -> np.ndarray:
@@ -189,17 +188,24 @@ def _solve(v: np.ndarray, lo: np.ndarray, size: int, sigma: float) -> tuple[np.n
     np.clip(rel, np.float32(-reach), np.float32((size - 1) * s + reach), out=rel)
     f, df = _grid(rel, size, sigma)
 
-    # Step 4. A cell's maximum exceeds its higher end by at most s²/8·max f'' <= rise, so only
-    # cells with an end above f_max - 2·err - rise can hold a candidate.
+    # Step 4. On a cell, the cubic differs from the chord by t(1-t)·((1-t)(p0-Δ) - t(p1-Δ))
+    # (Δ = f1 - f0), so it stays below max(f0, f1) + max|p - Δ|/4: only cells where that reaches
+    # f_max - err can hold a candidate.
     f_max = f.max(axis=1)
     err = (3.0 * n * _STEP_SIGMAS ** 4 / 384.0 + 2.0 * n * math.exp(-0.5 * _CLIP_GAP ** 2)
            + 1e-5 * f_max)
-    rise = _STEP_SIGMAS ** 2 / 8.0 * _MAX_D2K * n
-    ends = np.maximum(f[:, :-1], f[:, 1:])
-    c_row, c_cell = np.nonzero(ends >= (f_max - 2.0 * err - rise)[:, None])
-    scale = s * inv_s2
-    t, val = _cubic_max(f[c_row, c_cell], f[c_row, c_cell + 1],
-                        df[c_row, c_cell] * scale, df[c_row, c_cell + 1] * scale)
+    p = df * (s * inv_s2)                                 # f' times the cell width
+    delta = f[:, 1:] - f[:, :-1]
+    bound = np.maximum(np.abs(p[:, :-1] - delta), np.abs(p[:, 1:] - delta))
+    bound *= 0.25
+    bound += np.maximum(f[:, :-1], f[:, 1:])
+    cells = size - 1
+    k = np.flatnonzero(bound >= (f_max - err)[:, None])
+    c_row = k // cells
+    c_cell = k - c_row * cells
+    k += c_row                                            # flat index of the cell's left node
+    f_flat, p_flat = f.ravel(), p.ravel()
+    t, val = _cubic_max(f_flat[k], f_flat[k + 1], p_flat[k], p_flat[k + 1])
     keep = val >= f_max[c_row] - err[c_row]
     c_row, c_cell, t = c_row[keep], c_cell[keep], t[keep]
     x = (c_cell + t) * s                                  # relative to lo
