@@ -383,3 +383,18 @@ def test_flat_topped_segment_peaks_at_its_first_maximum_in_batch_and_single():
         segs = batch[i].segments
         assert segs == det.detect(H[i], Q).segments
         assert [s.peak_bin for s in segs] == ([40, 61] if i % 2 == 0 else [40])
+
+
+def test_likelihood_returns_the_detectors_p_and_trimmed_histogram():
+    rng = np.random.default_rng(14)
+    grid = GridSpec((3, 4, 5), (0.0, -0.5, 0.2), (0.5, 0.25, 0.4), (3, 4, 3))
+    det = Detector(_random_raw_model(rng, grid), RAW)
+    H, q = _random_frames(rng, grid, 40)
+    p, h, inside = det.likelihood(H, q)
+    batch = det.detect(H, q)
+    assert p.shape == h.shape == (40, 66) and inside.tolist() == (~batch.out_of_range).tolist()
+    np.testing.assert_array_equal(p, batch.p)
+    np.testing.assert_array_equal(h, H[:, 15:81])
+    p1, h1, inside1 = det.likelihood(H[3], q[3])
+    assert p1.shape == (1, 66) and inside1.tolist() == [inside[3]]
+    np.testing.assert_array_equal(p1[0], p[3])
