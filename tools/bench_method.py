@@ -125,7 +125,7 @@ def _time_per_call(fn, args_list, repeat: int = 5) -> float:
         for args in args_list:
             fn(*args)
         times.append((time.perf_counter() - t) / len(args_list))
-    return float(np.median(times))
+    return float(min(times))
 
 
 def main() -> int:

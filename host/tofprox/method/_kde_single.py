@@ -29,6 +29,7 @@ On the benchmark windows (80 bins, ambient ~120 counts) the coarse grid has ~20 
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 
@@ -49,6 +50,12 @@ _ONES = np.ones(256)
 def _ones(n: int) -> np.ndarray:
     """A length-n vector of ones (density = exp-matrix @ ones: a BLAS call beats a reduction)."""
     return _ONES[:n] if n <= _ONES.size else np.ones(n)
+
+
+@lru_cache(maxsize=8)
+def _offsets(sigma: float) -> tuple[np.ndarray, np.ndarray]:
+    """Coarse grid offsets ``k·s`` (MAX_GRID,) and fine offsets (F,) for one bandwidth, in counts."""
+    return _ARANGE * (_COARSE_STEP_SIGMAS * sigma), _FINE_OFFSETS_SIGMAS * sigma
 
 
 def kde_mode_1d(window, sigma: float = 5.0) -> float:
@@ -77,10 +84,12 @@ def kde_mode_1d(window, sigma: float = 5.0) -> float:
     need = math.ceil(f0 * (1.0 - 1e-9) - n * math.exp(-0.5 * _INTERVAL_SIGMAS ** 2) - 1e-9)
     lo, hi = float(v[0]), float(v[-1])
     if 1 < need <= n:
-        runs = np.flatnonzero((v[need - 1:] - v[:n - need + 1]) <= 2.0 * r)
-        if runs.size:                 # always, as F0 is attained; kept for round-off safety
-            lo = max(lo, float(v[runs[0] + need - 1]) - r)
-            hi = min(hi, float(v[runs[-1]]) + r)
+        ok = (v[need - 1:] - v[:n - need + 1]) <= 2.0 * r
+        first = int(ok.argmax())
+        if ok[first]:                 # always, as F0 is attained; kept for round-off safety
+            last = ok.size - 1 - int(ok[::-1].argmax())
+            lo = max(lo, float(v[first + need - 1]) - r)
+            hi = min(hi, float(v[last]) + r)
     step = _COARSE_STEP_SIGMAS * sigma
     size = int((hi - lo) / step) + 2
     if size > MAX_GRID:
@@ -88,8 +97,8 @@ def kde_mode_1d(window, sigma: float = 5.0) -> float:
         return float(kde_mode(v, sigma))
 
     # 2.-3. Coarse grid and the candidates that provably include the maximiser's neighbour.
-    x = _ARANGE[:size] * step
-    x += lo
+    coarse_offsets, fine_offsets = _offsets(float(sigma))
+    x = coarse_offsets[:size] + lo
     x[-1] = hi                        # the last step may be short
     d = x[:, None] - v
     d *= d
@@ -97,7 +106,7 @@ def kde_mode_1d(window, sigma: float = 5.0) -> float:
     g = x[f >= f.max() * _CANDIDATE_FRACTION]
 
     # 4. Fine samples around every candidate, then a parabola through the best one.
-    xs = g[:, None] + _FINE_OFFSETS_SIGMAS * sigma                 # (C, F)
+    xs = g[:, None] + fine_offsets                                 # (C, F)
     d = xs.reshape(-1, 1) - v
     d *= d
     fs = (np.exp(np.multiply(d, inv_2s2, out=d), out=d) @ _ones(n)).reshape(xs.shape)
@@ -117,7 +126,7 @@ def kde_mode_1d(window, sigma: float = 5.0) -> float:
     # only where f is concave and the step stays within a tenth of the sample spacing.
     dv = v - x_best
     w = np.exp(dv * dv * inv_2s2)
-    curv = float(w.sum()) - float((w * dv) @ dv) / (sigma * sigma)    # -f''·σ²
+    curv = float(w @ _ones(n)) - float((w * dv) @ dv) / (sigma * sigma)    # -f''·σ²
     if curv > 0.0:
         newton = float(w @ dv) / curv
         if abs(newton) <= 0.1 * spacing:
