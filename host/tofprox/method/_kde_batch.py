@@ -87,25 +87,31 @@ def kde_mode_sorted(v, sigma: float) -> np.ndarray:
 
 
 def _interval(v: np.ndarray, sigma: float) -> tuple[np.ndarray, np.ndarray]:
-    """Steps 1-2: a search interval [lo, hi] (counts) that holds every row's global maximiser."""
+    """Steps 1-2: a search interval [lo, hi] (counts) that holds every row's global maximiser.
+
+    The lower bound F0 is computed from float32 copies of the values; rounding moves each value by
+    at most 2^-23·|h|, which moves f by at most n·max|K'|·that (subtracted).
+    """
     rows, n = v.shape
     r_idx = np.arange(rows)
+    v32 = v.astype(np.float32)
     m4 = max(1, n // 4)
-    j = np.argmin(v[:, m4 - 1:] - v[:, :n - m4 + 1], axis=1)
-    seed = 0.5 * (v[r_idx, j] + v[r_idx, j + m4 - 1])
-    u = (v - seed[:, None]).astype(np.float32)
+    j = np.argmin(v32[:, m4 - 1:] - v32[:, :n - m4 + 1], axis=1)
+    seed = np.float32(0.5) * (v32[r_idx, j] + v32[r_idx, j + m4 - 1])
+    u = v32 - seed[:, None]
     u *= u
     u *= np.float32(-0.5 / (sigma * sigma))
+    np.maximum(u, np.float32(-80.0), out=u)               # no float32 subnormals (slow)
     np.exp(u, out=u)
     f0 = (u @ np.ones(n, dtype=np.float32)).astype(np.float64) * (1.0 - 1e-5)
-    lo = v[:, 0].copy()
-    hi = v[:, -1].copy()
-    for r_sig in _RADII_SIGMAS:
-        r = r_sig * sigma
-        m = np.ceil(f0 - n * math.exp(-0.5 * r_sig * r_sig) - 1e-6)
-        m = np.clip(m, 1, n).astype(np.intp)
-        np.maximum(lo, v[r_idx, m - 1] - r, out=lo)
-        np.minimum(hi, v[r_idx, n - m] + r, out=hi)
+    # Rounding of the values that matter (within 8σ of the seed; farther ones add < e^-32 each).
+    f0 -= n * (math.exp(-0.5) / sigma) * 2.0 ** -22 * (np.abs(seed) + 8.0 * sigma) + n * math.exp(-32.0)
+    radii = np.asarray(_RADII_SIGMAS)
+    m = np.ceil(f0[:, None] - n * np.exp(-0.5 * radii * radii) - 1e-6)
+    m = np.clip(m, 1, n).astype(np.intp)
+    r = radii * sigma
+    lo = np.maximum(v[:, 0], (v[r_idx[:, None], m - 1] - r).max(axis=1))
+    hi = np.minimum(v[:, -1], (v[r_idx[:, None], n - m] + r).min(axis=1))
     return lo, np.maximum(hi, lo)
 
 
