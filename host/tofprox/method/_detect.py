@@ -6,6 +6,12 @@ preprocessing window -> trim -> expected mean/variance at q by barycentric inter
 per-bin likelihood ``p_i = exp(-(h_i - mu_i)² / (2 var_i))`` with ``var = max(V_q, floor)`` ->
 flags ``p < t`` -> segments of >= c contiguous flagged bins -> peak of h in each -> distance.
 A joint state outside the sampled range gives ``out_of_range=True`` and no result for that frame.
+
+Speed (tools/bench_method.py): a batch is processed in blocks of rows whose temporaries stay in
+cache, blending mean and variance in one gather; segment peaks are found for all runs at once and
+the per-frame Segment tuples are built only when ``DetectionBatch.segments`` is first read. One
+frame takes a path with few numpy calls. Both give the batch's numbers (to the last bits of the
+interpolation's dot product).
 """
 
 from __future__ import annotations
@@ -195,10 +201,9 @@ class Detector:
         self._c = int(params.c)
         self._window = slice(params.window[0], params.window[1] + 1)
         self._preprocess = bool(params.preprocess)
-        self._h_calib = None if self.calibration is None else self.calibration.h_calib
         # The calibration offset over the preprocessing window (the only bins that are used).
-        self._calib_w = None if self._h_calib is None else np.ascontiguousarray(
-            np.asarray(self._h_calib, dtype=np.float64)[params.window[0]:params.window[1] + 1])
+        self._calib_w = None if self.calibration is None else np.ascontiguousarray(
+            self.calibration.h_calib[self._window], dtype=np.float64)
 
     # --------------------------------------------------------------------- public
     def detect(self, hist, q, boot_counter: int | None = None) -> Detection | DetectionBatch:
