@@ -150,3 +150,32 @@ def test_other_sigma_matches_brute_force():
     for h, m in zip(H, modes):
         _, f_ref = _brute_force(h, 2.0)
         assert kde_density(np.array([m]), h, 2.0)[0] >= f_ref * (1 - 1e-6)
+
+
+@pytest.mark.parametrize("make", [_two_plateaus, _two_close_modes, _mixtures, _benchmark_like])
+def test_fast_path_resolves_hard_rows_itself(make, monkeypatch):
+    """The general path (_preprocess._mode_sorted) takes over < 2% of the rows, and the rest are exact."""
+    import tofprox.method._preprocess as preprocess
+
+    handed_over = []
+
+    def spy(v, sigma):
+        handed_over.append(len(v))
+        return np.array([np.nan] * len(v))      # rows it would decide show up as failures below
+
+    monkeypatch.setattr(preprocess, "_mode_sorted", spy)
+    H = np.sort(make(np.random.default_rng(5), 400), axis=1)
+    modes = kde_mode_sorted(H, SIGMA)
+    assert sum(handed_over) < 0.02 * len(H)
+    fast = np.isfinite(modes)
+    _assert_exact(H[fast][:150], modes[fast][:150])
+
+
+def test_bad_shapes_and_sigma_are_refused():
+    from tofprox.method import InvalidInputError
+    with pytest.raises(InvalidInputError, match="n >= 1"):
+        kde_mode_sorted(np.zeros(3), SIGMA)
+    with pytest.raises(InvalidInputError, match="n >= 1"):
+        kde_mode_sorted(np.zeros((2, 0)), SIGMA)
+    with pytest.raises(InvalidInputError, match="positive"):
+        kde_mode_sorted(np.zeros((2, 3)), 0.0)

@@ -1,29 +1,38 @@
 # SPDX-License-Identifier: MIT
-"""Batched exact KDE mode of sorted rows (the ambient DC estimate), ~2 µs per 80-value row.
+"""Batched exact KDE mode of sorted rows (the ambient DC estimate), ~2.5 µs per 80-value row.
 
 For each sorted row h (n values, counts) find the global maximiser x* of
-``f(x) = sum_i exp(-(x - h_i)² / 2σ²)``:
+``f(x) = sum_i exp(-(x - h_i)² / 2σ²)`` (to f(x) >= (1 - 1e-6)·f(x*); typically ~1e-8):
 
-1. **Lower bound** F0 = 0.99999·max f at two seeds (the median and the centre of the densest run of
-   n//4 sorted values), float32.
+1. **Lower bound** F0 = f at the centre of the densest run of n//4 sorted values (float32, less
+   a bound on its rounding).
 2. **Provable interval.** With eps(r) = exp(-r²/2σ²), f(x) <= #{i : |h_i - x| < r} + n·eps(r), so
    f(x) >= F0 needs m(r) = ceil(F0 - n·eps(r)) values within r of x: fewer than m values lie
    below h_(m-1) and above h_(n-m), so x* is in ``[h_(m-1) - r, h_(n-m) + r]`` for every r
-   (r = 2σ, 2.5σ, 3σ used), intersected with [min h, max h].
-3. **Exact grid with derivatives.** Nodes x_g = lo + g·s (s = σ/2) in blocks of <= 9 nodes; per
-   block centre c, exp(-(c + j·s - h)²/2σ²) = c_j·T0·q^j with d = h - c, T0 = exp(-d²/2σ²),
+   (r = 2σ, 2.5σ, 3σ), intersected with [min h, max h]. Rows are grouped by node count.
+3. **Exact grid with derivatives.** Nodes lo + g·s (s = σ) in blocks of <= 11; per block
+   centre c, exp(-(c + j·s - h)²/2σ²) = c_j·T0·q^j with d = h - c, T0 = exp(-d²/2σ²),
    q = exp(d·s/σ²), c_j = exp(-j²s²/2σ²): one multiply and one matrix-vector product per node
-   give f and f' there (float32; d clipped to ±8σ, which changes f by < n·exp(-18)).
-4. **Candidates.** Between two nodes the cubic Hermite interpolant of (f, f') is within
-   ``err = s⁴/384 · max|f''''| <= s⁴·3n/(384σ⁴)`` of f. Every cell whose cubic has an interior
-   local maximum with value >= max_g f(x_g) - err is a candidate (rows without any: their best
-   node); candidates are one flat list, typically about one per row.
-5. **Refinement** in float64: two safeguarded Newton steps on f' from the cubic's maximiser
-   (s0 = Σw, s1 = Σw·dv, s2 = Σw·dv², w = exp(-dv²/2σ²), dv = h - x; step = s1 / (s0 - s2/σ²),
-   kept inside the cell ± s/2). A candidate is trusted when the Newton step at its final point is
-   below 2e-3 count where f is concave (then f there is within ~1e-7 of the local maximum);
-   the row's mode is its trusted candidate with the highest f. Rows with an untrusted candidate
-   are recomputed by :func:`tofprox.method._preprocess._mode_sorted`.
+   give f and f' at every node (float32; |d| clipped to 9σ, >= 4σ from every node of the block,
+   which keeps all exponents in float32's normal range and changes f by < n·exp(-8)).
+4. **Candidates.** On a cell the cubic Hermite interpolant H of (f, f') is within
+   ``err = s⁴/384·max|f⁗| <= 3n·s⁴/(384σ⁴)`` (plus clipping and rounding terms) of f, so the
+   cell holding x* has max H >= max_g f(g) - err. Candidates: cells whose cubic has an interior
+   local maximum that high (rows without any: their best node). H is below
+   max(f0, f1) + max|p - Δ|/4 on a cell (chord bound), which prefilters the cells. Candidates form
+   one flat list, ~1.0-1.1 per row.
+5. **Refinement.** From the cubic's maximiser (~0.03 count off), one float32 Halley step on f'
+   (moments s_k = Σw·dv^k, w = exp(-dv²/2σ²), dv = h - x: σ²·f' = s1,
+   curv = s0 - s2/σ² = -σ²·f'', the third derivative from s3), kept inside the cell ± s/2, else
+   bisection. Convergence test at the new point: Newton step |s1/curv| < 2e-3 count with
+   curv >= 1e-3·f, which bounds the loss in f by ~8e-8 relative (float32 rounding moves that
+   step by < 1e-4 count). Candidates that fail get up to six float64 safeguarded Newton steps.
+   A row's mode is its candidate with the highest float64 f (evaluated only in rows with several
+   candidates). Rows with a candidate that still fails, or with more than 200 nodes (sparse
+   rows), are recomputed by :func:`tofprox.method._preprocess._mode_sorted`.
+
+Not proven: that the cell holding x* always shows an interior cubic maximum (a near-degenerate
+flat top could hide it within err); tests/method/test_kde_batch.py checks against brute force.
 """
 
 from __future__ import annotations
@@ -31,6 +40,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from tofprox.method._validate import InvalidInputError
 
 __all__ = ["kde_mode_sorted"]
 
@@ -51,7 +62,7 @@ def kde_mode_sorted(v, sigma: float) -> np.ndarray:
 
     Parameters
     ----------
-    v : (N, n) float64 counts, every row sorted ascending, n >= 1.
+    v : (N, n) float64 counts, finite, every row sorted ascending, n >= 1.
     sigma : kernel bandwidth in counts (> 0).
 
     Returns
@@ -59,8 +70,14 @@ def kde_mode_sorted(v, sigma: float) -> np.ndarray:
     (N,) float64 modes in counts; the density there is within 1e-6 (relative) of its maximum.
     """
     v = np.ascontiguousarray(v, dtype=np.float64)
-    rows, n = v.shape
+    if v.ndim != 2 or v.shape[1] == 0:
+        raise InvalidInputError(f"kde_mode_sorted needs (N, n) values with n >= 1, got {v.shape}",
+                                "pass a 2-D array of histogram windows, each row sorted ascending")
     sigma = float(sigma)
+    if not sigma > 0:
+        raise InvalidInputError(f"kde_mode_sorted needs a positive kernel width, got sigma={sigma}",
+                                "use the paper's sigma = 5 counts")
+    rows, n = v.shape
     s = _STEP_SIGMAS * sigma
     lo = np.empty(rows)
     hi = np.empty(rows)
