@@ -19,6 +19,9 @@ __all__ = ["InvalidInputError", "as_histogram", "as_histograms", "as_joint_state
            "joint_state_values"]
 
 
+_FLOAT64 = np.dtype(np.float64)      # native float64 (dtype objects of builtin types are shared)
+
+
 class InvalidInputError(ConfigError, ValueError):
     """An array handed to the method has the wrong shape, dtype or values.
 
@@ -68,6 +71,10 @@ def as_histogram(hist, n_bins: int, name: str = "hist") -> np.ndarray | None:
     arr = np.asarray(hist)
     if arr.ndim != 1:
         return None
+    if arr.dtype is _FLOAT64 and arr.shape[0] == n_bins:      # the common case, fewest calls
+        if not math.isfinite(arr.dot(arr)) and not np.isfinite(arr).all():
+            raise InvalidInputError(f"{name} contains NaN or infinite counts")
+        return arr
     return _float_histograms(arr, n_bins, name, arr.shape)
 
 
@@ -117,8 +124,9 @@ def joint_state_values(q, joint_indices: tuple[int, ...], name: str = "q") -> li
     arr = np.asarray(q)
     if arr.ndim != 1:
         return None
-    _check_numeric(name, arr)
     n = len(joint_indices)
+    if arr.dtype is not _FLOAT64:
+        _check_numeric(name, arr)
     _check_joint_shape(name, arr.shape, n, joint_indices)
     values = arr.tolist()
     if len(values) == 6 and n != 6:
