@@ -266,7 +266,7 @@ class Detector:
         work = np.empty((rows_blk * vertices.shape[1], 2 * b))
         flags = np.zeros((rows_blk, b + 2), dtype=bool)     # False padding on both sides
         edges = np.empty((rows_blk, b + 1), dtype=bool)
-        found_r, found_c = [], []
+        found = []                                          # flat indices into edges, per block
         t, neg2_floor, floor_binds = self.params.t, self._neg2_floor, self._floor_binds
         for r0 in range(0, n, rows_blk):
             r1 = min(n, r0 + rows_blk)
@@ -284,19 +284,16 @@ class Detector:
                 np.not_equal(flags[:k, 1:], flags[:k, :-1], out=edges[:k])
                 flat = edges[:k].ravel().nonzero()[0]      # 1-D nonzero: ~10x faster than 2-D
                 if len(flat):
-                    r, c = np.divmod(flat, b + 1)
-                    found_r.append(r + r0)
-                    found_c.append(c)
+                    found.append(flat + r0 * (b + 1))
         all_inside = bool(inside.all())
         if not all_inside:
             p[~inside] = np.nan
         if not runs:
             return p, inside, None
-        if not found_r:
+        if not found:
             empty = np.zeros(0, dtype=np.intp)
             return p, inside, (empty, empty, empty)
-        r = np.concatenate(found_r)
-        c = np.concatenate(found_c)
+        r, c = np.divmod(np.concatenate(found), b + 1)       # flat edge index -> (row, column)
         # Each row starts and ends unflagged, so its edges alternate: run start, run end.
         rows, starts, ends = r[0::2], c[0::2], c[1::2]
         keep = (ends - starts) >= self.params.c
