@@ -144,9 +144,9 @@ def _grid(rel: np.ndarray, size: int, sigma: float) -> tuple[np.ndarray, np.ndar
     f = np.empty((rows, size))
     df = np.empty((rows, size))
     ones = np.ones(n, dtype=np.float32)
-    pair = np.empty((2, rows, n), dtype=np.float32)   # T and T·d, one matrix-vector product
-    pair_down = np.empty_like(pair)
-    flat, flat_down = pair.reshape(2 * rows, n), pair_down.reshape(2 * rows, n)
+    quad = np.empty((2, 2, rows, n), dtype=np.float32)  # [up, down] x [T, T·d]
+    mult = np.empty((2, 1, rows, n), dtype=np.float32)  # [q, 1/q]
+    flat = quad.reshape(4 * rows, n)
     n_blocks = -(-size // _BLOCK_NODES)
     per_block = -(-size // n_blocks)
     for g0 in range(0, size, per_block):
@@ -154,29 +154,30 @@ def _grid(rel: np.ndarray, size: int, sigma: float) -> tuple[np.ndarray, np.ndar
         gc = (g0 + g1 - 1) // 2
         d = rel - np.float32(gc * s)
         np.clip(d, -reach, reach, out=d)
-        t0 = pair[0]
+        t0 = quad[0, 0]
         np.multiply(d, d, out=t0)
         t0 *= np.float32(-0.5 * inv_s2)
         np.exp(t0, out=t0)
-        np.multiply(t0, d, out=pair[1])
+        np.multiply(t0, d, out=quad[0, 1])
         d *= np.float32(s * inv_s2)
-        q = np.exp(d, out=d)
-        q_inv = np.reciprocal(q)
-        sums = np.empty((g1 - g0, 2, rows), dtype=np.float32)
-        flat_sums = sums.reshape(g1 - g0, 2 * rows)
-        np.matmul(flat, ones, out=flat_sums[gc - g0])
-        for j in range(1, max(gc - g0, g1 - 1 - gc) + 1):
-            if gc - j >= g0:
-                np.multiply(pair if j == 1 else pair_down, q_inv, out=pair_down)
-                np.matmul(flat_down, ones, out=flat_sums[gc - g0 - j])
-            if gc + j < g1:
-                pair *= q
-                np.matmul(flat, ones, out=flat_sums[gc - g0 + j])
-        j = np.arange(g0 - gc, g1 - gc)
-        c_j = np.exp(-0.5 * (j * s) ** 2 * inv_s2)
-        s0 = sums[:, 0].T.astype(np.float64)
+        np.exp(d, out=mult[0, 0])
+        np.reciprocal(mult[0, 0], out=mult[1, 0])
+        half = max(gc - g0, g1 - 1 - gc)
+        sums = np.empty((half + 1, 2, 2, rows), dtype=np.float32)   # [j, up/down, T/T·d]
+        np.matmul(quad[0].reshape(2 * rows, n), ones, out=sums[0, 0].reshape(2 * rows))
+        for j in range(1, half + 1):
+            if j == 1:
+                np.multiply(quad[0], mult[1], out=quad[1])
+                quad[0] *= mult[0]
+            else:
+                quad *= mult
+            np.matmul(flat, ones, out=sums[j].reshape(4 * rows))
+        off = np.arange(g0 - gc, g1 - gc)
+        node_sums = sums[np.abs(off), (off < 0).astype(np.intp)]     # (nodes, 2, rows)
+        c_j = np.exp(-0.5 * (off * s) ** 2 * inv_s2)
+        s0 = node_sums[:, 0].T.astype(np.float64)
         f[:, g0:g1] = s0 * c_j
-        df[:, g0:g1] = (sums[:, 1].T - s0 * (j * s)) * c_j
+        df[:, g0:g1] = (node_sums[:, 1].T - s0 * (off * s)) * c_j
     return f, df
 
 
