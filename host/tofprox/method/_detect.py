@@ -311,7 +311,7 @@ class Detector:
             x = x + self._calib_w
         if self._preprocess:
             x = x - kde_mode_1d(x, self.params.kde_sigma)
-            l1 = float(np.abs(x).sum())
+            l1 = float(np.add.reduce(np.abs(x)))          # = np.abs(x).sum(), one call less
             if not l1 > 0:
                 raise InvalidInputError("the histogram is flat: nothing left after ambient removal",
                                         "check the sensor output, or disable preprocessing")
