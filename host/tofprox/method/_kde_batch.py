@@ -52,7 +52,8 @@ _CLIP_GAP = 4.0              # clipped values are >= 4σ from every node of thei
 _NEWTON64 = 6                # float64 Newton steps on the candidates not converged in float32
 _RADII_SIGMAS = (2.0, 2.5, 3.0)
 _TRUST_STEP = 2e-3           # counts
-_CHUNK = 1024                # rows per block of work (temporaries stay in L2)
+_CHUNK = 2048                # rows per block of work (fewer numpy calls per row)
+_GRID_CHUNK = 512           # rows per grid evaluation (its temporaries stay in L2)
 _MAX_NODES = 200             # wider rows (sparse data) go to the general path
 _NODE_BUCKETS = (4, 6, 8, 9, 10, 11, 12, 14, 16, 20, 24, 30, 40, 50, 64, 80, 100, 150, _MAX_NODES)
 
@@ -210,7 +211,11 @@ def _solve(v: np.ndarray, lo: np.ndarray, size: int, sigma: float) -> tuple[np.n
     reach = _CLIP_SIGMAS * sigma
     rel = (v - lo[:, None]).astype(np.float32)
     np.clip(rel, np.float32(-reach), np.float32((size - 1) * s + reach), out=rel)
-    f, df = _grid(rel, size, sigma)
+    f = np.empty((rows, size))
+    df = np.empty((rows, size))
+    for start in range(0, rows, _GRID_CHUNK):
+        stop = start + _GRID_CHUNK
+        f[start:stop], df[start:stop] = _grid(rel[start:stop], size, sigma)
 
     # Step 4. On a cell, the cubic differs from the chord by t(1-t)·((1-t)(p0-Δ) - t(p1-Δ))
     # (Δ = f1 - f0), so it stays below max(f0, f1) + max|p - Δ|/4: only cells where that reaches
