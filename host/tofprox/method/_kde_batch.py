@@ -285,8 +285,9 @@ def _solve(v: np.ndarray, lo: np.ndarray, size: int, sigma: float) -> tuple[np.n
     if new_row.all():
         modes[c_row] = lo[c_row] + x
     else:
-        shared = np.flatnonzero(~new_row)
-        shared = np.union1d(shared, shared - 1)           # every candidate of a multi-candidate row
+        in_shared = ~new_row                              # every candidate of a multi-candidate row
+        in_shared[:-1] |= ~new_row[1:]
+        shared = np.flatnonzero(in_shared)
         vr = v[c_row[shared]] - lo[c_row[shared]][:, None]
         s0[shared] = _moments(vr, x[shared], inv_s2)[0]
         starts = np.flatnonzero(new_row)
