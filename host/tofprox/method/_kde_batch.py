@@ -53,7 +53,7 @@ _NEWTON64 = 6                # float64 Newton steps on the candidates not conver
 _RADII_SIGMAS = (2.0, 2.5, 3.0)
 _TRUST_STEP = 2e-3           # counts
 _CHUNK = 2048                # rows per block of work (fewer numpy calls per row)
-_GRID_CHUNK = 512           # rows per grid evaluation (its temporaries stay in L2)
+_GRID_CHUNK = 512            # rows per grid evaluation (its temporaries stay in L2)
 _MAX_NODES = 200             # wider rows (sparse data) go to the general path
 _NODE_BUCKETS = (4, 6, 8, 9, 10, 11, 12, 14, 16, 20, 24, 30, 40, 50, 64, 80, 100, 150, _MAX_NODES)
 
@@ -107,8 +107,9 @@ def kde_mode_sorted(v, sigma: float) -> np.ndarray:
 def _interval(v: np.ndarray, sigma: float) -> tuple[np.ndarray, np.ndarray]:
     """Steps 1-2: a search interval [lo, hi] (counts) that holds every row's global maximiser.
 
-    The lower bound F0 is computed from float32 copies of the values; rounding moves each value by
-    at most 2^-23·|h|, which moves f by at most n·max|K'|·that (subtracted).
+    The lower bound F0 is computed from float32 copies of the values and seed; rounding moves each
+    difference by at most 2^-22·(|seed| + |h - seed|), which moves f by at most n·max|K'| times
+    that (subtracted; max|K'| = e^-1/2 / σ).
     """
     rows, n = v.shape
     r_idx = np.arange(rows)
