@@ -4,8 +4,8 @@
 For each sorted row h (n values, counts) find the global maximiser x* of
 ``f(x) = sum_i exp(-(x - h_i)² / 2σ²)`` (to f(x) >= (1 - 1e-6)·f(x*); typically ~1e-8):
 
-1. **Lower bound** F0 = f at the centre of the densest run of n//4 sorted values (float32, less
-   a bound on its rounding).
+1. **Lower bound** F0 = f at the centre of the densest run of n//4 sorted values (of the runs
+   starting at even indices; float32, less a bound on its rounding).
 2. **Provable interval.** With eps(r) = exp(-r²/2σ²), f(x) <= #{i : |h_i - x| < r} + n·eps(r), so
    f(x) >= F0 needs m(r) = ceil(F0 - n·eps(r)) values within r of x: fewer than m values lie
    below h_(m-1) and above h_(n-m), so x* is in ``[h_(m-1) - r, h_(n-m) + r]`` for every r
@@ -115,7 +115,7 @@ def _interval(v: np.ndarray, sigma: float) -> tuple[np.ndarray, np.ndarray]:
     r_idx = np.arange(rows)
     v32 = v.astype(np.float32)
     m4 = max(1, n // 4)
-    j = np.argmin(v32[:, m4 - 1:] - v32[:, :n - m4 + 1], axis=1)
+    j = 2 * np.argmin(v32[:, m4 - 1::2] - v32[:, :n - m4 + 1:2], axis=1)   # every other run
     seed = np.float32(0.5) * (v32[r_idx, j] + v32[r_idx, j + m4 - 1])
     u = v32 - seed[:, None]
     u *= u
@@ -125,12 +125,16 @@ def _interval(v: np.ndarray, sigma: float) -> tuple[np.ndarray, np.ndarray]:
     f0 = (u @ np.ones(n, dtype=np.float32)).astype(np.float64) * (1.0 - 1e-5)
     # Rounding of the values that matter (within 8σ of the seed; farther ones add < e^-32 each).
     f0 -= n * (math.exp(-0.5) / sigma) * 2.0 ** -22 * (np.abs(seed) + 8.0 * sigma) + n * math.exp(-32.0)
-    radii = np.asarray(_RADII_SIGMAS)
-    m = np.ceil(f0[:, None] - n * np.exp(-0.5 * radii * radii) - 1e-6)
-    m = np.clip(m, 1, n).astype(np.intp)
-    r = radii * sigma
-    lo = np.maximum(v[:, 0], (v[r_idx[:, None], m - 1] - r).max(axis=1))
-    hi = np.minimum(v[:, -1], (v[r_idx[:, None], n - m] + r).min(axis=1))
+    flat = v.ravel()
+    first = r_idx * n                                     # flat index of each row's h_(0)
+    lo = v[:, 0].copy()
+    hi = v[:, -1].copy()
+    for r_sig in _RADII_SIGMAS:
+        m = np.ceil(f0 - (n * math.exp(-0.5 * r_sig * r_sig) + 1e-6))
+        np.clip(m, 1, n, out=m)
+        m = m.astype(np.intp)
+        np.maximum(lo, flat[first + (m - 1)] - r_sig * sigma, out=lo)
+        np.minimum(hi, flat[first + (n - m)] + r_sig * sigma, out=hi)
     return lo, np.maximum(hi, lo)
 
 
