@@ -116,7 +116,9 @@ def _interval(v: np.ndarray, sigma: float) -> tuple[np.ndarray, np.ndarray]:
     v32 = v.astype(np.float32)
     m4 = max(1, n // 4)
     j = 2 * np.argmin(v32[:, m4 - 1::2] - v32[:, :n - m4 + 1:2], axis=1)   # every other run
-    seed = np.float32(0.5) * (v32[r_idx, j] + v32[r_idx, j + m4 - 1])
+    first = r_idx * n                                     # flat index of each row's h_(0)
+    flat32 = v32.ravel()
+    seed = np.float32(0.5) * (flat32[first + j] + flat32[first + (j + m4 - 1)])
     u = v32 - seed[:, None]
     u *= u
     u *= np.float32(-0.5 / (sigma * sigma))
@@ -126,7 +128,6 @@ def _interval(v: np.ndarray, sigma: float) -> tuple[np.ndarray, np.ndarray]:
     # Rounding of the values that matter (within 8σ of the seed; farther ones add < e^-32 each).
     f0 -= n * (math.exp(-0.5) / sigma) * 2.0 ** -22 * (np.abs(seed) + 8.0 * sigma) + n * math.exp(-32.0)
     flat = v.ravel()
-    first = r_idx * n                                     # flat index of each row's h_(0)
     lo = v[:, 0].copy()
     hi = v[:, -1].copy()
     for r_sig in _RADII_SIGMAS:
