@@ -5,8 +5,9 @@
 Rows are the 80-bin windows (bins 1..80) of tools/bench_method.py's frames: Poisson ambient 120,
 a 6e4-count robot peak near bin 24, a 2e4-count object in a quarter of them. One core (BLAS /
 OpenMP threads pinned to 1); each figure is the best of --repeat passes (the machine may be
-shared). The new path is timed including its np.sort of the rows. Usage:
-    .venv/bin/python tools/bench_kde.py [--rows 20000] [--repeat 3] [--seed 0]
+shared; the passes of old and new are interleaved). The new path is timed including its np.sort
+of the rows. Usage:
+    .venv/bin/python tools/bench_kde.py [--rows 20000] [--repeat 5] [--seed 0]
 """
 
 from __future__ import annotations
@@ -42,26 +43,32 @@ def make_windows(rng: np.random.Generator, n: int) -> np.ndarray:
     return rng.poisson(mean).astype(np.float64)[:, 1:81]
 
 
-def _best(fn, repeat: int) -> tuple[float, np.ndarray]:
-    times, out = [], None
+def _interleaved_best(fns: dict, repeat: int) -> dict:
+    """Best (minimum) wall time and last result of each function, the passes interleaved.
+
+    Interleaving gives every function the same share of the shared machine's quiet moments.
+    """
+    best = {name: (math.inf, None) for name in fns}
     for _ in range(repeat):
-        t = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t)
-    return min(times), out
+        for name, fn in fns.items():
+            t = time.perf_counter()
+            out = fn()
+            best[name] = (min(best[name][0], time.perf_counter() - t), out)
+    return best
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rows", type=int, default=20000)
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
     w = make_windows(np.random.default_rng(args.seed), args.rows)
     kde_mode_sorted(np.sort(w[:1000], axis=1), SIGMA)                  # warm-up
-    t_sort, _ = _best(lambda: np.sort(w, axis=1), args.repeat)
-    t_old, old = _best(lambda: kde_mode(w, SIGMA), args.repeat)
-    t_new, new = _best(lambda: kde_mode_sorted(np.sort(w, axis=1), SIGMA), args.repeat)
+    best = _interleaved_best({"sort": lambda: np.sort(w, axis=1),
+                              "old": lambda: kde_mode(w, SIGMA),
+                              "new": lambda: kde_mode_sorted(np.sort(w, axis=1), SIGMA)}, args.repeat)
+    (t_sort, _), (t_old, old), (t_new, new) = best["sort"], best["old"], best["new"]
     f_old = kde_density(old[:, None], w, SIGMA)[:, 0]
     f_new = kde_density(new[:, None], w, SIGMA)[:, 0]
     rel = f_new / f_old - 1.0
