@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 # SPDX-License-Identifier: MIT
-"""Batched KDE-mode speed: _preprocess.kde_mode (old) vs _kde_batch.kde_mode_sorted (new), one run.
+"""Batched KDE-mode speed: the robust search (old, _kde_robust) vs _kde_batch.kde_mode_sorted (new), one run.
 
 Rows are the 80-bin windows (bins 1..80) of tools/bench_method.py's frames: Poisson ambient 120,
 a 6e4-count robot peak near bin 24, a 2e4-count object in a quarter of them. One core (BLAS /
@@ -24,7 +24,8 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 
 from tofprox.method._kde_batch import kde_mode_sorted  # noqa: E402
-from tofprox.method._preprocess import kde_density, kde_mode  # noqa: E402
+from tofprox.method._kde_robust import mode_sorted  # noqa: E402
+from tofprox.method._preprocess import kde_density  # noqa: E402
 
 SIGMA = 5.0
 BINS = np.arange(128)
@@ -66,7 +67,7 @@ def main() -> int:
     w = make_windows(np.random.default_rng(args.seed), args.rows)
     kde_mode_sorted(np.sort(w[:1000], axis=1), SIGMA)                  # warm-up
     best = _interleaved_best({"sort": lambda: np.sort(w, axis=1),
-                              "old": lambda: kde_mode(w, SIGMA),
+                              "old": lambda: mode_sorted(np.sort(w, axis=1), SIGMA),
                               "new": lambda: kde_mode_sorted(np.sort(w, axis=1), SIGMA)}, args.repeat)
     (t_sort, _), (t_old, old), (t_new, new) = best["sort"], best["old"], best["new"]
     f_old = kde_density(old[:, None], w, SIGMA)[:, 0]
@@ -74,8 +75,8 @@ def main() -> int:
     rel = f_new / f_old - 1.0
     n = len(w)
     print(f"{n} rows x 80 values, sigma {SIGMA}, best of {args.repeat}, one core")
-    print(f"old _preprocess.kde_mode           {t_old / n * 1e6:8.2f} µs/row")
-    print(f"new np.sort + kde_mode_sorted      {t_new / n * 1e6:8.2f} µs/row  "
+    print(f"old np.sort + _kde_robust.mode_sorted {t_old / n * 1e6:8.2f} µs/row")
+    print(f"new np.sort + kde_mode_sorted        {t_new / n * 1e6:8.2f} µs/row  "
           f"(np.sort alone {t_sort / n * 1e6:.2f})  speed-up {t_old / t_new:.1f}x")
     print(f"f(new)/f(old) - 1: min {rel.min():.2e}, max {rel.max():.2e} "
           f"(negative = new lower; criterion >= -1e-6)")

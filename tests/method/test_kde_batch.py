@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from tofprox.method._kde_batch import kde_mode_sorted
-from tofprox.method._preprocess import _mode_sorted, kde_density
+from tofprox.method._kde_robust import mode_sorted as _mode_sorted
+from tofprox.method._preprocess import kde_density
 
 SIGMA = 5.0
 BINS = np.arange(128)
@@ -154,8 +155,8 @@ def test_other_sigma_matches_brute_force():
 
 @pytest.mark.parametrize("make", [_two_plateaus, _two_close_modes, _mixtures, _benchmark_like])
 def test_fast_path_resolves_hard_rows_itself(make, monkeypatch):
-    """The general path (_preprocess._mode_sorted) takes over < 2% of the rows, and the rest are exact."""
-    import tofprox.method._preprocess as preprocess
+    """The general path (_kde_robust.mode_sorted) takes over < 2% of the rows, and the rest are exact."""
+    import tofprox.method._kde_robust as robust
 
     handed_over = []
 
@@ -163,7 +164,7 @@ def test_fast_path_resolves_hard_rows_itself(make, monkeypatch):
         handed_over.append(len(v))
         return np.array([np.nan] * len(v))      # rows it would decide show up as failures below
 
-    monkeypatch.setattr(preprocess, "_mode_sorted", spy)
+    monkeypatch.setattr(robust, "mode_sorted", spy)
     H = np.sort(make(np.random.default_rng(5), 400), axis=1)
     modes = kde_mode_sorted(H, SIGMA)
     assert sum(handed_over) < 0.02 * len(H)

@@ -29,7 +29,7 @@ For each sorted row h (n values, counts) find the global maximiser x* of
    step by < 1e-4 count). Candidates that fail get up to six float64 safeguarded Newton steps.
    A row's mode is its candidate with the highest float64 f (evaluated only in rows with several
    candidates). Rows with a candidate that still fails, or with more than 200 nodes (sparse
-   rows), are recomputed by :func:`tofprox.method._preprocess._mode_sorted`.
+   rows), are recomputed by :func:`tofprox.method._kde_robust.mode_sorted`.
 
 Not proven: that the cell holding x* always shows an interior cubic maximum (a near-degenerate
 flat top could hide it within err); tests/method/test_kde_batch.py checks against brute force.
@@ -41,6 +41,7 @@ import math
 
 import numpy as np
 
+from tofprox.method import _kde_robust
 from tofprox.method._validate import InvalidInputError
 
 __all__ = ["kde_mode_sorted"]
@@ -97,10 +98,9 @@ def kde_mode_sorted(v, sigma: float) -> np.ndarray:
             part = sel[k:k + _CHUNK]
             out[part], redo[part] = _solve(v[part], lo[part], _NODE_BUCKETS[b], sigma)
     if redo.any():
-        from tofprox.method._preprocess import _mode_sorted
         sel = np.flatnonzero(redo)
         for k in range(0, sel.size, _CHUNK):
-            out[sel[k:k + _CHUNK]] = _mode_sorted(v[sel[k:k + _CHUNK]], sigma)
+            out[sel[k:k + _CHUNK]] = _kde_robust.mode_sorted(v[sel[k:k + _CHUNK]], sigma)
     return out
 
 
