@@ -42,13 +42,14 @@ _CANDIDATE_FRACTION = 1.0 - _COARSE_STEP_SIGMAS ** 2 / 8.0    # 31/32, see step 
 _FINE_SPACING_SIGMAS = _COARSE_STEP_SIGMAS / 10.0
 _FINE_OFFSETS_SIGMAS = _FINE_SPACING_SIGMAS * np.arange(-6, 7, dtype=np.float64)
 _INTERVAL_SIGMAS = 3.0
+_FAR_SIGMAS = 12.0
 _NEIGHBOURS = np.array([-1.0, 0.0, 1.0])
 _ARANGE = np.arange(MAX_GRID, dtype=np.float64)
 _ONES = np.ones(256)
 
 
 def _ones(n: int) -> np.ndarray:
-    """A length-n vector of ones (density = exp-matrix @ ones: a BLAS call beats a reduction)."""
+    """A length-n vector of ones (density = np.dot(exp-matrix, ones): BLAS beats a reduction)."""
     return _ONES[:n] if n <= _ONES.size else np.ones(n)
 
 
@@ -72,14 +73,15 @@ def kde_mode_1d(window, sigma: float = 5.0) -> float:
         The DC offset in counts; ``f`` there is within 1e-6 (relative; ~1e-7 typical) of the
         global maximum.
     """
-    v = np.sort(np.asarray(window, dtype=np.float64))
+    v = np.array(window, dtype=np.float64)        # a copy, sorted in place (cheaper than np.sort)
+    v.sort()
     n = v.size
     inv_2s2 = -0.5 / (sigma * sigma)
     r = _INTERVAL_SIGMAS * sigma
 
     # 1. Lower bound F0 from the narrowest run of q values (step 1), then the provable interval.
     q = max(1, n // 4)
-    width = float((v[q - 1:] - v[:n - q + 1]).min())
+    width = float(np.minimum.reduce(v[q - 1:] - v[:n - q + 1]))
     f0 = q * math.exp(width * width * 0.25 * inv_2s2)
     need = math.ceil(f0 * (1.0 - 1e-9) - n * math.exp(-0.5 * _INTERVAL_SIGMAS ** 2) - 1e-9)
     lo, hi = float(v[0]), float(v[-1])
@@ -96,20 +98,24 @@ def kde_mode_1d(window, sigma: float = 5.0) -> float:
         from tofprox.method._preprocess import kde_mode   # a very wide spread: the batch path
         return float(kde_mode(v, sigma))
 
+    # Values beyond 12σ of the interval weigh < exp(-72) anywhere in it; moving them to 12σ keeps
+    # every exponent above exp's slow underflow range (~5x slower below -708).
+    v = np.minimum(np.maximum(v, lo - _FAR_SIGMAS * sigma), hi + _FAR_SIGMAS * sigma)
+
     # 2.-3. Coarse grid and the candidates that provably include the maximiser's neighbour.
     coarse_offsets, fine_offsets = _offsets(float(sigma))
     x = coarse_offsets[:size] + lo
     x[-1] = hi                        # the last step may be short
     d = x[:, None] - v
     d *= d
-    f = np.exp(np.multiply(d, inv_2s2, out=d), out=d) @ _ones(n)
-    g = x[f >= f.max() * _CANDIDATE_FRACTION]
+    f = np.dot(np.exp(np.multiply(d, inv_2s2, out=d), out=d), _ones(n))
+    g = x[f >= np.maximum.reduce(f) * _CANDIDATE_FRACTION]
 
     # 4. Fine samples around every candidate, then a parabola through the best one.
     xs = g[:, None] + fine_offsets                                 # (C, F)
     d = xs.reshape(-1, 1) - v
     d *= d
-    fs = (np.exp(np.multiply(d, inv_2s2, out=d), out=d) @ _ones(n)).reshape(xs.shape)
+    fs = np.dot(np.exp(np.multiply(d, inv_2s2, out=d), out=d), _ones(n)).reshape(xs.shape)
     col, row = divmod(int(fs.argmax()), fs.shape[1])
     x_best = float(xs[col, row])
     spacing = _FINE_SPACING_SIGMAS * sigma
@@ -126,9 +132,10 @@ def kde_mode_1d(window, sigma: float = 5.0) -> float:
     # only where f is concave and the step stays within a tenth of the sample spacing.
     dv = v - x_best
     w = np.exp(dv * dv * inv_2s2)
-    curv = float(w @ _ones(n)) - float((w * dv) @ dv) / (sigma * sigma)    # -f''·σ²
+    wd = w * dv
+    curv = float(np.dot(w, _ones(n))) - float(np.dot(wd, dv)) / (sigma * sigma)    # -f''·σ²
     if curv > 0.0:
-        newton = float(w @ dv) / curv
+        newton = float(np.dot(wd, _ones(n))) / curv
         if abs(newton) <= 0.1 * spacing:
             x_best += newton
     return x_best
