@@ -16,11 +16,10 @@ handful of whole-array steps:
    point with f at least 31/32 of the sampled maximum is a candidate; x* lies within s/2 of one.
 4. **Fine search.** Around every candidate g, the density at 13 offsets spaced σ/20 that cover
    ``[g - s/2, g + s/2]`` with one spare point on each side, then a parabola through the best
-   sample and its neighbours, then one Newton step on f' (kept only where f is concave and the
-   step is below a tenth of the spacing). The nearest sample alone loses at most
-   ``(1/40)²/2 = 3e-4`` of f; the parabola brings the loss to ~1e-7 and the position to ~0.01
-   count, the Newton step the position to ~1e-6 count (tests/method/test_preprocess.py checks f
-   against a 0.001-count brute force and requires a loss < 1e-6).
+   sample and its neighbours (~0.003 count), then one Newton step on f' (kept only where f is
+   concave and the step is below a tenth of the spacing) brings the position to ~1e-5 count.
+   Against a 0.001-count brute force (tests/method/test_preprocess.py, which requires a loss
+   below 1e-6) the density at the result has not been lower by more than ~1e-12.
 
 On the benchmark windows (80 bins, ambient ~120 counts) the coarse grid has ~20 points and there are
 ~2.3 candidates: ~30 numpy calls and ~4,000 exponentials per histogram.
