@@ -13,9 +13,9 @@ a quarter of them with an object.
   [min h - 3σ, median h + 3σ] (sensor-model.md §9), Delaunay.find_simplex + barycentric weights
   (scipy, "QJ"), then Python loops over bins for the likelihood, flags and segments.
 
-Runs on one core (BLAS/OpenMP threads pinned to 1); every figure is the best of several passes
-(the machine may be shared). Usage:
-    .venv/bin/python tools/bench_method.py [--frames 20000] [--seed 0]
+Runs on one core (BLAS/OpenMP threads pinned to 1); every figure is the best of several passes,
+the passes of the implementations interleaved (the machine may be shared). Usage:
+    .venv/bin/python tools/bench_method.py [--frames 20000] [--passes 15] [--seed 0]
 """
 
 from __future__ import annotations
@@ -113,26 +113,29 @@ class NaiveDetector:
         return best
 
 
-def _time_per_call(fn, args_list, repeat: int = 5) -> float:
-    """Best over ``repeat`` passes of the mean time per call, in s.
+def _interleaved_best(jobs: dict, passes: int) -> dict:
+    """Best (minimum) over ``passes`` of the mean time per call of each job, in s.
 
-    The minimum, not the median: on a shared machine the least-disturbed pass is the estimate of
-    the code's own cost (every row of the table, the naive baseline too, is timed the same way).
+    ``jobs`` maps a name to ``(fn, args_list)``. The passes of all jobs are interleaved, so every
+    implementation (the naive baseline too) gets the same share of a shared machine's quiet
+    moments; the minimum, not the median, estimates the code's own cost.
     """
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        for args in args_list:
-            fn(*args)
-        times.append((time.perf_counter() - t) / len(args_list))
-    return float(min(times))
+    best = {name: math.inf for name in jobs}
+    for _ in range(passes):
+        for name, (fn, args_list) in jobs.items():
+            t = time.perf_counter()
+            for args in args_list:
+                fn(*args)
+            best[name] = min(best[name], (time.perf_counter() - t) / len(args_list))
+    return best
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=20000, help="frames in the batched run")
-    ap.add_argument("--single", type=int, default=500, help="frames timed one by one")
-    ap.add_argument("--naive", type=int, default=200, help="frames for the naive baseline")
+    ap.add_argument("--single", type=int, default=200, help="frames timed one by one per pass")
+    ap.add_argument("--naive", type=int, default=50, help="frames per pass for the naive baseline")
+    ap.add_argument("--passes", type=int, default=15, help="interleaved timing passes (best is kept)")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
@@ -155,12 +158,15 @@ def main() -> int:
     theirs = np.array([np.nan if (d := naive.detect(H[i], Q[i])) is None else d for i in range(n_chk)])
     agree = float(np.mean((np.isnan(ours) & np.isnan(theirs)) | np.isclose(ours, theirs)))
 
-    single = _time_per_call(det.detect, [(H[i], Q[i]) for i in range(args.single)])
     det.detect(H[:1000], Q[:1000])                                     # warm-up
-    batch = _time_per_call(det.detect, [(H, Q)], repeat=3) / len(H)
-    raw_batch = _time_per_call(raw_det.detect, [(H, Q)], repeat=3) / len(H)
-    raw_single = _time_per_call(raw_det.detect, [(H[i], Q[i]) for i in range(args.single)])
-    naive_t = _time_per_call(naive.detect, [(H[i], Q[i]) for i in range(n_chk)], repeat=3)
+    singles = [(H[i], Q[i]) for i in range(args.single)]
+    t_single = _interleaved_best({"single": (det.detect, singles),
+                                  "raw_single": (raw_det.detect, singles),
+                                  "naive": (naive.detect, singles[:n_chk])}, args.passes)
+    t_batch = _interleaved_best({"batch": (det.detect, [(H, Q)]),
+                                 "raw_batch": (raw_det.detect, [(H, Q)])}, 3)
+    single, raw_single, naive_t = t_single["single"], t_single["raw_single"], t_single["naive"]
+    batch, raw_batch = t_batch["batch"] / len(H), t_batch["raw_batch"] / len(H)
 
     print(f"{'implementation':<44}{'per frame':>14}{'frames/s':>14}")
     rows = [("ours, single frame (detect(hist, q))", single),
