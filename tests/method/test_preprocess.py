@@ -7,34 +7,8 @@ import pytest
 from tofprox.method import InvalidInputError, kde_density, kde_mode, remove_ambient
 from tofprox.method._preprocess import kde_mode_1d
 
-
-def _brute_force(h, sigma=5.0):
-    """Global search: every 0.25 count over [min h, max h], then 0.001 around the 5 best."""
-    coarse = np.arange(h.min(), h.max() + 0.25, 0.25)
-    f = np.concatenate([kde_density(c, h, sigma) for c in np.array_split(coarse, len(coarse) // 4096 + 1)])
-    best_x, best_f = None, -np.inf
-    for x0 in coarse[np.argsort(f)[-5:]]:
-        xs = np.arange(x0 - 0.5, x0 + 0.5, 0.001)
-        ff = kde_density(xs, h, sigma)
-        if ff.max() > best_f:
-            best_x, best_f = xs[np.argmax(ff)], ff.max()
-    return best_x, best_f
-
-
-def _realistic(rng, n):
-    b = np.arange(80)
-    dc = rng.uniform(5, 200, n)
-    pk = rng.uniform(15, 60, n)
-    amp = 10 ** rng.uniform(3, 5.5, n)
-    drop = rng.uniform(0.5, 1.0, n)
-    mean = (dc[:, None] * np.where(b[None] < pk[:, None], 1.0, drop[:, None])
-            + amp[:, None] * np.exp(-0.5 * ((b[None] - pk[:, None]) / 1.2) ** 2))
-    return rng.poisson(mean).astype(float)
-
-
-def _two_plateaus(rng, n):
-    gap = rng.uniform(5, 30, (n, 1))
-    return np.concatenate([rng.normal(100, 3, (n, 40)), rng.normal(100 + gap, 3, (n, 40))], axis=1)
+import kde_cases
+from kde_cases import brute_force as _brute_force, realistic as _realistic, two_plateaus as _two_plateaus
 
 
 def _batch(H):
@@ -57,6 +31,17 @@ def test_kde_mode_matches_brute_force_grid_search(make, mode_fn):
         assert f_ours >= f_ref * (1 - 1e-6), (h.tolist(), m, x_ref)
         # Where the maximum is well defined, the location agrees too.
         assert abs(m - x_ref) < 0.02 or f_ours >= f_ref * (1 - 1e-7)
+
+
+@pytest.mark.parametrize("make, rows", [(kde_cases.benchmark_like, 60), (kde_cases.calibrated, 60),
+                                        (kde_cases.two_close_modes, 80), (kde_cases.mixtures, 150),
+                                        (kde_cases.large_dc, 20), (kde_cases.wide_spread, 6)])
+def test_single_frame_kde_mode_matches_brute_force_on_hard_cases(make, rows):
+    """The single-frame search (its own code, not the batch's) on ties, flat tops, wide spreads."""
+    for h in make(np.random.default_rng(23), rows):
+        x_ref, f_ref = _brute_force(h)
+        m = kde_mode_1d(h, 5.0)
+        assert kde_density(np.array([m]), h, 5.0)[0] >= f_ref * (1 - 1e-6), (h.tolist(), m, x_ref)
 
 
 def test_kde_mode_single_and_batch_agree_and_ignore_peaks():
