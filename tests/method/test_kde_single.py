@@ -1,0 +1,118 @@
+# SPDX-License-Identifier: MIT
+"""Single-frame KDE mode (_kde_single.kde_mode_1d): every branch of the search against an exact
+maximiser (a brute-force grid, then Newton steps on the exact derivative)."""
+
+import numpy as np
+import pytest
+
+from tofprox.method import kde_density, kde_mode
+from tofprox.method._kde_single import kde_mode_1d
+
+
+def _exact_mode(h, sigma=5.0):
+    """Brute force every 0.25 count, 0.001 around the 5 best, then 8 Newton steps on f'."""
+    h = np.asarray(h, dtype=np.float64)
+    coarse = np.arange(h.min() - 1.0, h.max() + 1.25, 0.25)
+    f = np.concatenate([kde_density(c, h, sigma) for c in np.array_split(coarse, len(coarse) // 2048 + 1)])
+    best_x, best_f = None, -np.inf
+    for x0 in coarse[np.argsort(f)[-5:]]:
+        xs = np.arange(x0 - 0.5, x0 + 0.5, 0.001)
+        ff = kde_density(xs, h, sigma)
+        if ff.max() > best_f:
+            best_x, best_f = xs[np.argmax(ff)], ff.max()
+    x = float(best_x)
+    for _ in range(8):
+        dv = h - x
+        w = np.exp(-dv * dv / (2 * sigma * sigma))
+        curv = w.sum() - (w * dv * dv).sum() / sigma ** 2
+        if curv > 0:
+            x += (w * dv).sum() / curv
+    return x
+
+
+def _robot_windows(rng, n):
+    """80-bin windows like the benchmark's: Poisson ambient ~120, a robot peak, a small bump."""
+    b = np.arange(80)
+    peak = rng.uniform(20, 30, (n, 1))
+    mean = 120.0 + 6e4 * np.exp(-0.5 * ((b - peak) / 1.2) ** 2) + 40 * np.exp(-0.5 * ((b - 13) / 1.0) ** 2)
+    obj = rng.random(n) < 0.5
+    mean[obj] += 2e4 * np.exp(-0.5 * ((b - rng.uniform(35, 70, (obj.sum(), 1))) / 1.2) ** 2)
+    return rng.poisson(mean).astype(np.float64)
+
+
+def test_position_matches_the_exact_maximiser_on_robot_windows():
+    # The polish (exact derivatives up to the 5th) puts the mode within ~1e-8 count; the previous
+    # parabola + Newton version was off by up to 2.5e-5.
+    rng = np.random.default_rng(21)
+    for h in _robot_windows(rng, 40):
+        assert kde_mode_1d(h, 5.0) == pytest.approx(_exact_mode(h), abs=1e-6)
+
+
+def test_wide_windows_use_the_run_scan_and_stay_exact():
+    # Many high bins (an object filling a third of the window) make the order-statistic interval
+    # wider than 16 sigma: the run scan narrows it.
+    rng = np.random.default_rng(22)
+    for _ in range(10):
+        h = np.concatenate([rng.poisson(100, 50), rng.poisson(rng.uniform(300, 3000), 30)]).astype(float)
+        rng.shuffle(h)
+        assert kde_mode_1d(h, 5.0) == pytest.approx(_exact_mode(h), abs=1e-6)
+
+
+def test_far_values_on_both_sides_are_dropped_without_effect():
+    rng = np.random.default_rng(23)
+    core = rng.normal(500, 4, 60)
+    h = np.concatenate([core, [0.0, 1.0, 3.0], [5e3, 7e4, 1e9]])
+    assert kde_mode_1d(h, 5.0) == pytest.approx(kde_mode_1d(core, 5.0), abs=1e-7)
+    assert kde_mode_1d(h, 5.0) == pytest.approx(_exact_mode(core), abs=1e-6)
+
+
+def test_two_separated_candidates_take_the_higher_mode():
+    # Two clusters ~30 counts apart and nearly equally dense: candidates that are not adjacent
+    # grid points (the indexed fine rows), and the higher of the two must win.
+    rng = np.random.default_rng(24)
+    for gap, extra in ((30.0, 0), (30.0, 1), (45.0, 1)):
+        a = rng.normal(100, 1.0, 30)
+        b = rng.normal(100 + gap, 1.0, 30 + extra)
+        h = np.concatenate([a, b])
+        m = kde_mode_1d(h, 5.0)
+        assert m == pytest.approx(_exact_mode(h), abs=1e-6)
+
+
+def test_a_very_wide_spread_is_exact_with_clipped_exponents():
+    # The interval is wider than 27 sigma (exponents clipped at -700): same answer.
+    rng = np.random.default_rng(25)
+    h = np.concatenate([np.linspace(0, 400, 60), rng.normal(230, 2, 12)])
+    assert kde_mode_1d(h, 5.0) == pytest.approx(_exact_mode(h), abs=1e-6)
+
+
+def test_beyond_the_grid_limit_hands_over_to_the_batch_path():
+    h = np.linspace(0, 1e5, 80)       # uniform: the interval is the whole range, > MAX_GRID steps
+    h[40] += 1.0
+    assert kde_mode_1d(h, 5.0) == pytest.approx(float(kde_mode(h[None], 5.0)[0]), abs=1e-9)
+
+
+@pytest.mark.parametrize("sigma", [1, 2.5, 5.0, 12.0])
+def test_other_bandwidths(sigma):
+    rng = np.random.default_rng(26)
+    for h in _robot_windows(rng, 5):
+        assert kde_mode_1d(h, sigma) == pytest.approx(_exact_mode(h, float(sigma)), abs=1e-6)
+
+
+@pytest.mark.parametrize("h, expected", [([7.0], 7.0), ([3.0, 3.0], 3.0), ([1.0, 3.0], 2.0)])
+def test_tiny_windows(h, expected):
+    assert kde_mode_1d(np.array(h), 5.0) == pytest.approx(expected, abs=1e-9)
+
+
+def test_flat_tops():
+    # Two values 2 sigma apart: f'' = 0 at the centre, the best fine sample stands.
+    assert kde_mode_1d(np.array([0.0, 10.0]), 5.0) == pytest.approx(5.0, abs=1e-9)
+    # Slightly more: two symmetric maxima close to a flat top; either is a maximiser.
+    h = np.array([0.1, 10.2])
+    m = kde_mode_1d(h, 5.0)
+    assert kde_density(np.array([m]), h, 5.0)[0] == pytest.approx(kde_density(np.array([_exact_mode(h)]), h, 5.0)[0], rel=1e-12)
+
+
+def test_the_input_is_not_modified():
+    h = np.array([5.0, 1.0, 4.0, 2.0, 3.0])
+    kde_mode_1d(h, 5.0)
+    assert h.tolist() == [5.0, 1.0, 4.0, 2.0, 3.0]
