@@ -8,19 +8,13 @@ import pytest
 from tofprox.method import kde_density, kde_mode
 from tofprox.method._kde_single import kde_mode_1d
 
+import kde_cases
+
 
 def _exact_mode(h, sigma=5.0):
-    """Brute force every 0.25 count, 0.001 around the 5 best, then 8 Newton steps on f'."""
+    """The brute force of kde_cases (0.001 count), then 8 Newton steps on the exact f'."""
     h = np.asarray(h, dtype=np.float64)
-    coarse = np.arange(h.min() - 1.0, h.max() + 1.25, 0.25)
-    f = np.concatenate([kde_density(c, h, sigma) for c in np.array_split(coarse, len(coarse) // 2048 + 1)])
-    best_x, best_f = None, -np.inf
-    for x0 in coarse[np.argsort(f)[-5:]]:
-        xs = np.arange(x0 - 0.5, x0 + 0.5, 0.001)
-        ff = kde_density(xs, h, sigma)
-        if ff.max() > best_f:
-            best_x, best_f = xs[np.argmax(ff)], ff.max()
-    x = float(best_x)
+    x = float(kde_cases.brute_force(h, sigma)[0])
     for _ in range(8):
         dv = h - x
         w = np.exp(-dv * dv / (2 * sigma * sigma))
@@ -110,6 +104,17 @@ def test_flat_tops():
     h = np.array([0.1, 10.2])
     m = kde_mode_1d(h, 5.0)
     assert kde_density(np.array([m]), h, 5.0)[0] == pytest.approx(kde_density(np.array([_exact_mode(h)]), h, 5.0)[0], rel=1e-12)
+
+
+@pytest.mark.parametrize("make", [kde_cases.realistic, kde_cases.two_plateaus, kde_cases.benchmark_like,
+                                  kde_cases.calibrated, kde_cases.two_close_modes, kde_cases.wide_spread,
+                                  kde_cases.large_dc, kde_cases.mixtures])
+def test_density_at_the_mode_is_the_brute_force_maximum_on_the_hard_cases(make):
+    # 1e-9, a thousand times tighter than test_preprocess.py's bar (measured: never lower at all).
+    for h in make(np.random.default_rng(27), 10):
+        _, f_ref = kde_cases.brute_force(h)
+        f_ours = kde_density(np.array([kde_mode_1d(h, 5.0)]), h, 5.0)[0]
+        assert f_ours >= f_ref * (1 - 1e-9), h.tolist()
 
 
 def test_the_input_is_not_modified():
