@@ -36,8 +36,8 @@ and the power sums are ``B · w``. Against the exact maximiser (a brute force th
 1e-6) the density at the result has not been lower by more than ~1e-12.
 
 On the benchmark windows (80 bins, ambient ~120 counts) the coarse grid has ~24 points and there are
-~2.3 candidates: ~30 numpy calls and ~3,400 exponentials per histogram, ~18 µs on the 2-core VM
-(/work/notes/kde_ab_bench.py). The tables cost ~1 MB per bandwidth (at most 4 are kept).
+~2.3 candidates: ~30 numpy calls and ~3,400 exponentials per histogram, ~18 µs per call on the
+2-core development VM. The tables cost ~1 MB per bandwidth (at most 4 are kept).
 """
 
 from __future__ import annotations
