@@ -135,6 +135,7 @@ def main() -> int:
     ap.add_argument("--frames", type=int, default=20000, help="frames in the batched run")
     ap.add_argument("--single", type=int, default=200, help="frames timed one by one per pass")
     ap.add_argument("--naive", type=int, default=50, help="frames per pass for the naive baseline")
+    ap.add_argument("--agree", type=int, default=500, help="frames for the agreement check (untimed)")
     ap.add_argument("--passes", type=int, default=15, help="interleaved timing passes (best is kept)")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
@@ -153,7 +154,7 @@ def main() -> int:
     H, Q = make_frames(rng, args.frames)
 
     # Agreement check on the frames the naive baseline runs.
-    n_chk = args.naive
+    n_chk = args.agree
     ours = det.detect(H[:n_chk], Q[:n_chk]).distance_m
     theirs = np.array([np.nan if (d := naive.detect(H[i], Q[i])) is None else d for i in range(n_chk)])
     agree = float(np.mean((np.isnan(ours) & np.isnan(theirs)) | np.isclose(ours, theirs)))
@@ -162,7 +163,7 @@ def main() -> int:
     singles = [(H[i], Q[i]) for i in range(args.single)]
     t_single = _interleaved_best({"single": (det.detect, singles),
                                   "raw_single": (raw_det.detect, singles),
-                                  "naive": (naive.detect, singles[:n_chk])}, args.passes)
+                                  "naive": (naive.detect, singles[:args.naive])}, args.passes)
     t_batch = _interleaved_best({"batch": (det.detect, [(H, Q)]),
                                  "raw_batch": (raw_det.detect, [(H, Q)])}, 3)
     single, raw_single, naive_t = t_single["single"], t_single["raw_single"], t_single["naive"]
