@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from operator import itemgetter
 from typing import NamedTuple
 
 import numpy as np
@@ -70,6 +71,25 @@ class Detection:
     @property
     def detected(self) -> bool:
         return self.distance_m is not None
+
+
+_object_new = object.__new__
+
+#: ``(distance_m, segments)`` of a frame without detections.
+_NO_SEGMENTS = (None, ())
+
+
+def _new_detection(distance_m, segments, p, first_bin, out_of_range) -> Detection:
+    """``Detection(...)`` without the frozen ``__init__`` (one ``object.__setattr__`` per field):
+    the same instance, built by filling its ``__dict__`` at once (single-frame path)."""
+    d = _object_new(Detection)
+    d.__dict__.update(distance_m=distance_m, segments=segments, p=p, first_bin=first_bin,
+                      out_of_range=out_of_range)
+    return d
+
+
+#: ``Segment(...)`` without the NamedTuple ``__new__`` wrapper: ``_new_tuple(Segment, fields)``.
+_new_tuple = tuple.__new__
 
 
 class SegmentTable(NamedTuple):
@@ -201,6 +221,16 @@ class Detector:
         self._c = int(params.c)
         self._window = slice(params.window[0], params.window[1] + 1)
         self._preprocess = bool(params.preprocess)
+        # Single-frame path: everything it reads per frame, looked up once.
+        self._joints = model.joint_indices
+        self._kde_sigma = params.kde_sigma
+        self._take_mv = self._MV.take
+        self._to_m = params.bin_to_distance.distance_m
+        self._subbin = params.subbin_peak
+        self._w_off = self._cols.start or 0
+        # The flags of one frame as bytes (b"\x01" = flagged): bytes.find of c flagged bins
+        # finds the runs (and rejects frames without any) in C.
+        self._min_run = b"\x01" * self._c
         # The calibration offset over the preprocessing window (the only bins that are used).
         self._calib_w = None if self.calibration is None else np.ascontiguousarray(
             self.calibration.h_calib[self._window], dtype=np.float64)
@@ -214,13 +244,14 @@ class Detector:
         """
         if self.calibration is not None:
             self.calibration.check_boot(boot_counter)
-        joints = self.model.joint_indices
+        joints = self._joints
         h = as_histogram(hist, N_BINS)
         if h is not None:                                   # one frame
-            if self._locate_one is not None:
+            locate_one = self._locate_one
+            if locate_one is not None:
                 qv = joint_state_values(q, joints)
                 if qv is not None:
-                    return self._detect_one(h, self._locate_one(qv))
+                    return self._detect_one(h, locate_one(qv))
             Q, q_single = as_joint_states(q, joints, n_rows=1)
             if not q_single:
                 return self._detect_batch(h[None, :], Q)
@@ -310,7 +341,7 @@ class Detector:
         if self._calib_w is not None:
             x = x + self._calib_w
         if self._preprocess:
-            x = x - kde_mode_1d(x, self.params.kde_sigma)
+            x = x - kde_mode_1d(x, self._kde_sigma)
             l1 = float(np.add.reduce(np.abs(x)))          # = np.abs(x).sum(), one call less
             if not l1 > 0:
                 raise InvalidInputError("the histogram is flat: nothing left after ambient removal",
@@ -318,50 +349,51 @@ class Detector:
             x = x / l1
         t = x[self._cols]
         if found is None:
-            return Detection(None, (), np.full(self._b, np.nan), self._first, True)
+            return _new_detection(None, (), np.full(self._b, np.nan), self._first, True)
         vertices, w = found
         b = self._b
-        mv = np.dot(w, self._MV.take(vertices, axis=0))     # (2b,): mean, then -2 x variance
-        p = np.subtract(t, mv[:b])
-        np.multiply(p, p, out=p)
-        np.divide(p, np.minimum(mv[b:], self._neg2_floor_0d) if self._floor_binds else mv[b:], out=p)
-        np.exp(p, out=p)
-        flagged = np.less(p, self._t_0d).nonzero()[0]
-        if len(flagged) < self._c:                  # too few flagged bins for any segment
-            return Detection(None, (), p, self._first, False)
-        return Detection(*self._segments_one(x, t, flagged.tolist()), p, self._first, False)
+        mv = w.dot(self._take_mv(vertices, 0))              # (2b,): mean, then -2 x variance
+        p = t - mv[:b]
+        np.multiply(p, p, p)
+        np.divide(p, np.minimum(mv[b:], self._neg2_floor_0d) if self._floor_binds else mv[b:], p)
+        np.exp(p, p)
+        flags = np.less(p, self._t_0d).tobytes()           # one byte per bin, 1 = flagged
+        # Segments only if some run of >= c bins is flagged (about half the frames).
+        distance, segments = self._segments_one(x, t, flags) if self._min_run in flags else _NO_SEGMENTS
+        d = _object_new(Detection)
+        d.__dict__.update(distance_m=distance, segments=segments, p=p, first_bin=self._first,
+                          out_of_range=False)
+        return d
 
-    def _segments_one(self, x: np.ndarray, t: np.ndarray, flagged: list[int]) -> tuple[float | None, tuple]:
-        """``(closest distance, segments nearest first)`` of one frame from its flagged columns
-        of t, in increasing order (same rules as the batch)."""
-        c = self._c
-        found = []
-        start = prev = flagged[0]
-        for i in flagged[1:]:
-            if i != prev + 1:
-                if prev + 1 - start >= c:
-                    found.append((start, prev + 1))
-                start = i
-            prev = i
-        if prev + 1 - start >= c:
-            found.append((start, prev + 1))
-        if not found:
-            return None, ()
-        peaks = [int(t[s:e].argmax()) + s for s, e in found]
-        first = self._first
-        if self.params.subbin_peak == "none":
-            pos = [float(pc + first) for pc in peaks]
-        else:
-            w_off = self._cols.start or 0
-            w_cols = np.array(peaks) + w_off
-            pos = (subbin_peaks(x[None, :], np.zeros(len(peaks), dtype=np.intp), w_cols,
-                                self.params.subbin_peak) - w_off + first).tolist()
-        to_m = self.params.bin_to_distance.distance_m
-        segs = [Segment(s + first, e - 1 + first, pc + first, float(to_m(ps)), ps)
-                for (s, e), pc, ps in zip(found, peaks, pos)]
+    def _segments_one(self, x: np.ndarray, t: np.ndarray, flags: bytes) -> tuple[float, tuple]:
+        """``(closest distance, segments nearest first)`` of one frame from its flags over the
+        columns of t (one byte per bin, 1 = flagged; at least one run of >= c), as the batch."""
+        find, min_run, c, b, first = flags.find, self._min_run, self._c, self._b, self._first
+        subbin = self._subbin != "none"
+        to_m = self._to_m
+        segs = []
+        start = find(min_run)
+        while start >= 0:                               # start begins a run of >= c flagged bins
+            end = find(b"\x00", start + c)             # the run's end (exclusive)
+            if end < 0:
+                end = b
+            peak = int(t[start:end].argmax()) + start + first
+            if subbin:                                  # position and distance filled in below
+                segs.append((start + first, end - 1 + first, peak))
+            else:
+                pos = float(peak)
+                segs.append(_new_tuple(Segment, (start + first, end - 1 + first, peak, float(to_m(pos)), pos)))
+            start = find(min_run, end + 1)
+        if subbin:
+            w_off = self._w_off
+            w_cols = np.array([seg[2] - first for seg in segs]) + w_off
+            pos = (subbin_peaks(x[None, :], np.zeros(len(segs), dtype=np.intp), w_cols,
+                                self._subbin) - w_off + first).tolist()
+            segs = [_new_tuple(Segment, (s0, s1, pk, float(to_m(ps)), ps))
+                    for (s0, s1, pk), ps in zip(segs, pos)]
         if len(segs) > 1:
-            segs.sort(key=_by_distance)
-        return segs[0].distance_m, tuple(segs)
+            segs.sort(key=_distance_of)
+        return segs[0][3], tuple(segs)
 
     def _detect_batch(self, H: np.ndarray, Q: np.ndarray) -> DetectionBatch:
         X = self._process(H)
@@ -388,8 +420,8 @@ class Detector:
         return DetectionBatch(distance, ~inside, p, table, self._first)
 
 
-def _by_distance(seg: Segment) -> float:
-    return seg.distance_m
+#: The sort key of segments: their distance_m.
+_distance_of = itemgetter(3)
 
 
 def _run_argmax(T: np.ndarray, rows: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:

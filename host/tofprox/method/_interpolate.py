@@ -251,6 +251,50 @@ class KuhnInterpolator:
         axes = self._axes
         if len(q) != len(axes):
             raise ValueError(f"locate_one needs {len(axes)} joint angles, got {len(q)}")
+        if len(axes) == 3:
+            # The usual model (3 joints): the loop below written out, without its tuples and sort
+            # (a 3-element sorting network); same numbers, ~2 us less per detected frame.
+            (s0, i0, lo0, hi0, m0, k0), (s1, i1, lo1, hi1, m1, k1), (s2, i2, lo2, hi2, m2, k2) = axes
+            q0, q1, q2 = q
+            u0 = (q0 - s0) * i0
+            u1 = (q1 - s1) * i1
+            u2 = (q2 - s2) * i2
+            if not (lo0 <= u0 <= hi0 and lo1 <= u1 <= hi1 and lo2 <= u2 <= hi2):
+                return None
+            # Cell base: floor(u) clipped to [0, max_base]. u > -1 here, so int() (truncation) gives
+            # floor(u) for u >= 0 and 0, the clipped floor, for u < 0.
+            b0, b1, b2 = int(u0), int(u1), int(u2)
+            if b0 > m0:
+                b0 = m0
+            if b1 > m1:
+                b1 = m1
+            if b2 > m2:
+                b2 = m2
+            f0, f1, f2 = u0 - b0, u1 - b1, u2 - b2        # fractions, clipped to [0, 1]
+            if not 0.0 <= f0 <= 1.0:
+                f0 = 0.0 if f0 < 0.0 else 1.0
+            if not 0.0 <= f1 <= 1.0:
+                f1 = 0.0 if f1 < 0.0 else 1.0
+            if not 0.0 <= f2 <= 1.0:
+                f2 = 0.0 if f2 < 0.0 else 1.0
+            vertex = b0 * k0 + b1 * k1 + b2 * k2
+            # Axes by decreasing fraction, ties in axis order: (stride, fraction) of the 1st, 2nd, 3rd.
+            if f0 >= f1:
+                if f1 >= f2:
+                    ka, kb, kc, fa, fb, fc = k0, k1, k2, f0, f1, f2
+                elif f0 >= f2:
+                    ka, kb, kc, fa, fb, fc = k0, k2, k1, f0, f2, f1
+                else:
+                    ka, kb, kc, fa, fb, fc = k2, k0, k1, f2, f0, f1
+            elif f0 >= f2:
+                ka, kb, kc, fa, fb, fc = k1, k0, k2, f1, f0, f2
+            elif f1 >= f2:
+                ka, kb, kc, fa, fb, fc = k1, k2, k0, f1, f2, f0
+            else:
+                ka, kb, kc, fa, fb, fc = k2, k1, k0, f2, f1, f0
+            va = vertex + ka
+            vb = va + kb
+            return [vertex, va, vb, vb + kc], np.array((1.0 - fa, fa - fb, fb - fc, fc))
         floor = math.floor
         keyed = []                                # (fraction, -axis, stride) per axis
         vertex = 0

@@ -20,6 +20,8 @@ __all__ = ["InvalidInputError", "as_histogram", "as_histograms", "as_joint_state
 
 
 _FLOAT64 = np.dtype(np.float64)      # native float64 (dtype objects of builtin types are shared)
+_NDARRAY = np.ndarray                # module globals: one lookup less on the single-frame path
+_isfinite = math.isfinite
 
 
 class InvalidInputError(ConfigError, ValueError):
@@ -68,11 +70,11 @@ def as_histograms(hists, n_bins: int, name: str = "hist") -> tuple[np.ndarray, b
 def as_histogram(hist, n_bins: int, name: str = "hist") -> np.ndarray | None:
     """ONE histogram as a float64 ``(n_bins,)`` array, checked like :func:`as_histograms`;
     None if ``hist`` is not 1-D (use :func:`as_histograms` then). The single-frame path."""
-    arr = np.asarray(hist)
+    arr = hist if type(hist) is _NDARRAY else np.asarray(hist)
     if arr.ndim != 1:
         return None
     if arr.dtype is _FLOAT64 and arr.shape[0] == n_bins:      # the common case, fewest calls
-        if not math.isfinite(arr.dot(arr)) and not np.isfinite(arr).all():
+        if not _isfinite(arr.dot(arr)) and not np.isfinite(arr).all():
             raise InvalidInputError(f"{name} contains NaN or infinite counts")
         return arr
     return _float_histograms(arr, n_bins, name, arr.shape)
@@ -115,23 +117,39 @@ def as_joint_states(q, joint_indices: tuple[int, ...], n_rows: int | None = None
     return arr, single
 
 
+#: joint_indices -> how to pick them from a list of 6 (see :func:`_joint_picker`).
+_JOINT_PICK: dict = {}
+
+
+def _joint_picker(joint_indices: tuple[int, ...]) -> slice | tuple[int, ...]:
+    """A slice if the joints are consecutive (one list slice picks them), else the indices."""
+    first = joint_indices[0]
+    if tuple(joint_indices) == tuple(range(first, first + len(joint_indices))):
+        return slice(first, first + len(joint_indices))
+    return tuple(joint_indices)
+
+
 def joint_state_values(q, joint_indices: tuple[int, ...], name: str = "q") -> list[float] | None:
     """The model's joints of ONE joint state as Python floats (rad), checked like
     :func:`as_joint_states`; None if ``q`` is not 1-D (use :func:`as_joint_states` then).
 
     The single-frame path: no (1, n) array is built.
     """
-    arr = np.asarray(q)
+    arr = q if type(q) is _NDARRAY else np.asarray(q)
     if arr.ndim != 1:
         return None
-    n = len(joint_indices)
     if arr.dtype is not _FLOAT64:
         _check_numeric(name, arr)
-    _check_joint_shape(name, arr.shape, n, joint_indices)
     values = arr.tolist()
-    if len(values) == 6 and n != 6:
-        values = [values[j] for j in joint_indices]
+    n = len(joint_indices)
+    if len(values) != n:                            # all 6 joints given (or a wrong shape)
+        if len(values) != 6:
+            _check_joint_shape(name, arr.shape, n, joint_indices)     # raises
+        pick = _JOINT_PICK.get(joint_indices) if type(joint_indices) is tuple else None
+        if pick is None:
+            pick = _JOINT_PICK[tuple(joint_indices)] = _joint_picker(joint_indices)
+        values = values[pick] if type(pick) is slice else [values[j] for j in pick]
     # A NaN or infinity makes the sum non-finite; only then (or on overflow) check one by one.
-    if not math.isfinite(sum(values)) and not all(map(math.isfinite, values)):
+    if not _isfinite(sum(values)) and not all(map(_isfinite, values)):
         raise _not_finite_joints(name)
     return values
