@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from tofprox.errors import ConfigError, OutOfRangeError
-from tofprox.method import (BinDistanceMap, Calibration, DetectionParams, Detector, GridSpec,
-                            InvalidInputError, ReferenceModel)
+from tofprox.method import (BinDistanceMap, Calibration, Detection, DetectionParams, Detector, GridSpec,
+                            InvalidInputError, ReferenceModel, Segment)
 from tofprox.method._peaks import subbin_peaks
 
 BINS = np.arange(128)
@@ -398,3 +398,44 @@ def test_likelihood_returns_the_detectors_p_and_trimmed_histogram():
     p1, h1, inside1 = det.likelihood(H[3], q[3])
     assert p1.shape == (1, 66) and inside1.tolist() == [inside[3]]
     np.testing.assert_array_equal(p1[0], p[3])
+
+
+def test_single_frame_detection_is_a_plain_frozen_detection():
+    """The single-frame path builds Detection and Segment without their constructors: the
+    results must be the same objects a constructor gives (fields, types, equality, repr, frozen)."""
+    import dataclasses
+
+    det = Detector(_raw_model(), RAW)
+    for h in (_hist([(30, 35, 900), (50, 56, 400)]), _hist([])):
+        d = det.detect(h, Q)
+        assert type(d) is Detection
+        rebuilt = Detection(d.distance_m, d.segments, d.p, d.first_bin, d.out_of_range)
+        assert d == rebuilt and repr(d) == repr(rebuilt)
+        assert dataclasses.asdict(d).keys() == dataclasses.asdict(rebuilt).keys()
+        for seg in d.segments:
+            assert type(seg) is Segment and seg == Segment(*seg) and repr(seg) == repr(Segment(*seg))
+            assert [type(v) for v in seg] == [int, int, int, float, float]
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            d.distance_m = 1.0
+    assert det.detect(_hist([(30, 35, 900)]), Q).detected and not det.detect(_hist([]), Q).detected
+    far = det.detect(_hist([]), Q + [0, 0, 0, 5.0, 0, 0])
+    assert type(far) is Detection and far.out_of_range and repr(far).startswith("Detection(distance_m=None")
+
+
+def test_single_joint_state_values_pick_the_model_joints_and_check_them():
+    from tofprox.method._validate import joint_state_values
+
+    q = np.array([0.0, 0.1, 0.2, 0.3, 0.4, 0.5])
+    assert joint_state_values(q, (3, 4, 5)) == [0.3, 0.4, 0.5]
+    assert joint_state_values(q, (0, 2, 5)) == [0.0, 0.2, 0.5]          # not consecutive
+    assert joint_state_values(q, [1, 4]) == [0.1, 0.4]                  # a list of indices
+    assert joint_state_values(q[[0, 2, 5]], (0, 2, 5)) == [0.0, 0.2, 0.5]  # only the model's joints
+    assert joint_state_values(q[None], (3, 4, 5)) is None
+    assert joint_state_values(np.arange(6), (3, 4, 5)) == [3, 4, 5]
+    assert joint_state_values(np.where(np.arange(6) == 1, np.nan, q), (0, 2, 5)) == [0.0, 0.2, 0.5]
+    with pytest.raises(InvalidInputError, match="NaN or infinite joint angles"):
+        joint_state_values(np.where(np.arange(6) == 2, np.inf, q), (0, 2, 5))
+    with pytest.raises(InvalidInputError, match=r"shape \(6,\), \(3,\)"):
+        joint_state_values(q[:4], (3, 4, 5))
+    with pytest.raises(InvalidInputError, match="real numbers"):
+        joint_state_values(q > 0, (3, 4, 5))

@@ -176,3 +176,37 @@ def test_blend_refuses_vertices_outside_the_values():
     with pytest.raises(IndexError):
         blend(values, np.array([[-1, 0]]), np.array([[0.5, 0.5]]))
     assert blend(values, np.zeros((0, 2), dtype=np.intp), np.zeros((0, 2))).shape == (0, 3)
+
+
+@pytest.mark.parametrize("spec", [
+    GridSpec((4,), (0.1,), (0.3,), (5,)),
+    GridSpec((3, 5), (-1.0, 0.5), (0.2, 0.25), (4, 3)),
+    GridSpec((3, 4, 5), (-np.pi, -5 * np.pi / 6, -np.pi / 2), (np.pi / 12,) * 3, (5, 6, 4)),
+    GridSpec((2, 3, 4, 5), (0.0, 0.1, 0.2, 0.3), (0.5, 0.4, 0.3, 0.2), (3, 2, 4, 3)),
+])
+def test_kuhn_single_query_matches_batch_in_every_dimension_and_at_the_edges(spec):
+    """locate_one (the written-out 3-joint case and the general loop) = locate, bit for bit:
+    every order of fractions with ties, cell faces and the range edges (within tolerance)."""
+    kuhn = KuhnInterpolator(spec)
+    d = len(spec.count)
+    rng = np.random.default_rng(12 + d)
+    lo, hi, step = np.array(spec.start), np.array(spec.stop), np.array(spec.step)
+    cell = rng.integers(0, np.array(spec.count) - 1, (600, d))
+    frac = rng.choice([0.0, 0.25, 0.5, 0.75, 1.0, 0.3], (600, d))     # many ties and faces
+    q = np.concatenate([lo + step * (cell + frac), lo + (hi - lo) * rng.random((200, d)),
+                        [lo - 0.5e-9 * step, hi + 0.5e-9 * step]])       # just outside, within tol
+    v, w, inside = kuhn.locate(q)
+    assert inside.all()
+    for i, qi in enumerate(q):
+        verts, weights = kuhn.locate_one(qi.tolist())
+        assert verts == v[i].tolist()
+        np.testing.assert_array_equal(weights, w[i])
+        assert weights.dtype == np.float64 and all(type(k) is int for k in verts)
+    for a in range(d):
+        for edge, sign in ((lo, -1.0), (hi, 1.0)):
+            outside = edge.copy()
+            outside[a] += sign * 1e-6
+            assert kuhn.locate_one(outside) is None and not kuhn.locate(outside[None])[2][0]
+            nan = edge.copy()
+            nan[a] = np.nan
+            assert kuhn.locate_one(nan) is None
