@@ -165,7 +165,7 @@ def main() -> int:
                                   "raw_single": (raw_det.detect, singles),
                                   "naive": (naive.detect, singles[:args.naive])}, args.passes)
     t_batch = _interleaved_best({"batch": (det.detect, [(H, Q)]),
-                                 "raw_batch": (raw_det.detect, [(H, Q)])}, 3)
+                                 "raw_batch": (raw_det.detect, [(H, Q)])}, max(3, args.passes // 2))
     single, raw_single, naive_t = t_single["single"], t_single["raw_single"], t_single["naive"]
     batch, raw_batch = t_batch["batch"] / len(H), t_batch["raw_batch"] / len(H)
 
