@@ -14,7 +14,8 @@ Example
 """
 
 from tofprox.method._calibration import Calibration, calibrate
-from tofprox.method._detect import Detection, DetectionBatch, Detector, Segment
+from tofprox.method._detect import Detector
+from tofprox.method._results import Detection, DetectionBatch, Segment
 from tofprox.method._distance_fit import (DistanceFitReport, cross_validate_bin_distance,
                                           fit_bin_distance, peak_positions)
 from tofprox.method._interpolate import (DelaunayInterpolator, GridSpec, KuhnInterpolator,
