@@ -71,6 +71,13 @@ def test_flat_histogram_is_refused():
         remove_ambient(np.full((2, 80), 7.0))
 
 
+def test_kde_mode_rejects_non_finite_counts():
+    with pytest.raises(InvalidInputError, match="NaN or infinite"):
+        kde_mode([1.0, np.nan, 3.0])
+    with pytest.raises(InvalidInputError, match="NaN or infinite"):
+        kde_mode(np.array([[1.0, 2.0], [np.inf, 3.0]]))
+
+
 def test_kde_mode_rejects_bad_shapes():
     with pytest.raises(InvalidInputError):
         kde_mode(np.zeros((2, 3, 4)))

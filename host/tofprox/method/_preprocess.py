@@ -64,6 +64,9 @@ def kde_mode(values, sigma: float = 5.0) -> np.ndarray | float:
         v = v[None, :]
     if v.ndim != 2 or v.shape[1] == 0:
         raise InvalidInputError(f"kde_mode needs (n,) or (N, n) values with n >= 1, got {np.shape(values)}")
+    if not np.isfinite(v).all():
+        raise InvalidInputError("kde_mode values contain NaN or infinite counts",
+                                "pass finite photon counts (check the histogram source)")
     out = kde_mode_sorted(np.sort(v, axis=1), float(sigma))
     return float(out[0]) if single else out
 
