@@ -28,7 +28,7 @@ from tofprox.method._params import N_BINS, DetectionParams
 from tofprox.method._peaks import subbin_peaks
 from tofprox.method._preprocess import kde_mode_1d, remove_ambient
 from tofprox.method._results import (_NO_SEGMENTS, Detection, DetectionBatch, Segment, SegmentTable,
-                                     _new_detection, _new_tuple, _object_new)
+                                     _new_detection, _new_tuple)
 from tofprox.method._validate import (InvalidInputError, as_histogram, as_histograms,
                                       as_joint_states, joint_state_values)
 
@@ -236,10 +236,7 @@ class Detector:
         flags = np.less(p, self._t_0d).tobytes()           # one byte per bin, 1 = flagged
         # Segments only if some run of >= c bins is flagged (about half the frames).
         distance, segments = self._segments_one(x, t, flags) if self._min_run in flags else _NO_SEGMENTS
-        d = _object_new(Detection)
-        d.__dict__.update(distance_m=distance, segments=segments, p=p, first_bin=self._first,
-                          out_of_range=False)
-        return d
+        return _new_detection(distance, segments, p, self._first, False)
 
     def _segments_one(self, x: np.ndarray, t: np.ndarray, flags: bytes) -> tuple[float, tuple]:
         """``(closest distance, segments nearest first)`` of one frame from its flags over the

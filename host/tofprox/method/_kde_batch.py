@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-"""Batched exact KDE mode of sorted rows (the ambient DC estimate), ~2.4 µs per 80-value row.
+"""Batched exact KDE mode of sorted rows (the ambient DC estimate), ~3 µs per 80-value row.
 
 For each sorted row h (n values, counts) find the global maximiser x* of
 ``f(x) = sum_i exp(-(x - h_i)² / 2σ²)`` (to f(x) >= (1 - 1e-6)·f(x*); typically ~1e-8):

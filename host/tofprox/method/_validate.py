@@ -48,6 +48,10 @@ def _all_finite(arr: np.ndarray) -> bool:
     return bool(np.isfinite(arr).all())
 
 
+def _not_finite_counts(name: str) -> InvalidInputError:
+    return InvalidInputError(f"{name} contains NaN or infinite counts")
+
+
 def _float_histograms(arr: np.ndarray, n_bins: int, name: str, shape: tuple) -> np.ndarray:
     _check_numeric(name, arr)
     if arr.ndim not in (1, 2) or arr.shape[-1] != n_bins:
@@ -56,7 +60,7 @@ def _float_histograms(arr: np.ndarray, n_bins: int, name: str, shape: tuple) -> 
     is_int = arr.dtype.kind != "f"
     arr = arr.astype(np.float64, copy=False)
     if not (is_int or _all_finite(arr)):
-        raise InvalidInputError(f"{name} contains NaN or infinite counts")
+        raise _not_finite_counts(name)
     return arr
 
 
@@ -74,8 +78,8 @@ def as_histogram(hist, n_bins: int, name: str = "hist") -> np.ndarray | None:
     if arr.ndim != 1:
         return None
     if arr.dtype is _FLOAT64 and arr.shape[0] == n_bins:      # the common case, fewest calls
-        if not _isfinite(arr.dot(arr)) and not np.isfinite(arr).all():
-            raise InvalidInputError(f"{name} contains NaN or infinite counts")
+        if not _all_finite(arr):
+            raise _not_finite_counts(name)
         return arr
     return _float_histograms(arr, n_bins, name, arr.shape)
 
