@@ -18,44 +18,20 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse  # noqa: E402
-import math  # noqa: E402
-import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from bench_method import interleaved_best, make_frames  # noqa: E402  (tools/, beside this script)
 from tofprox.method._kde_batch import kde_mode_sorted  # noqa: E402
 from tofprox.method._kde_robust import mode_sorted  # noqa: E402
 from tofprox.method._preprocess import kde_density  # noqa: E402
 
 SIGMA = 5.0
-BINS = np.arange(128)
-_START = np.array((-math.pi, -5 * math.pi / 6, -math.pi / 2))   # bench_method.GRID start / stop
-_STOP = _START + np.array((11, 15, 11)) * math.pi / 12
 
 
 def make_windows(rng: np.random.Generator, n: int) -> np.ndarray:
-    """(n, 80) window counts of bench_method.make_frames (same generator, joints 4-6 only)."""
-    q3 = _START + (_STOP - _START) * rng.random((n, 3))
-    peak = 24 + 3 * np.sin(q3[:, 0]) + 2 * np.cos(q3[:, 1]) + q3[:, 2]
-    mean = (120.0 + 6e4 * np.exp(-0.5 * ((BINS[None] - peak[:, None]) / 1.2) ** 2)
-            + 40 * np.exp(-0.5 * ((BINS[None] - 14) / 1.0) ** 2))
-    obj = rng.random(n) < 0.25
-    mean[obj] += 2e4 * np.exp(-0.5 * ((BINS[None] - rng.uniform(35, 70, obj.sum())[:, None]) / 1.2) ** 2)
-    return rng.poisson(mean).astype(np.float64)[:, 1:81]
-
-
-def _interleaved_best(fns: dict, repeat: int) -> dict:
-    """Best (minimum) wall time and last result of each function, the passes interleaved.
-
-    Interleaving gives every function the same share of the shared machine's quiet moments.
-    """
-    best = {name: (math.inf, None) for name in fns}
-    for _ in range(repeat):
-        for name, fn in fns.items():
-            t = time.perf_counter()
-            out = fn()
-            best[name] = (min(best[name][0], time.perf_counter() - t), out)
-    return best
+    """(n, 80) window counts (bins 1..80) of bench_method.make_frames."""
+    return make_frames(rng, n)[0][:, 1:81]
 
 
 def main() -> int:
@@ -66,10 +42,13 @@ def main() -> int:
     args = ap.parse_args()
     w = make_windows(np.random.default_rng(args.seed), args.rows)
     kde_mode_sorted(np.sort(w[:1000], axis=1), SIGMA)                  # warm-up
-    best = _interleaved_best({"sort": lambda: np.sort(w, axis=1),
-                              "old": lambda: mode_sorted(np.sort(w, axis=1), SIGMA),
-                              "new": lambda: kde_mode_sorted(np.sort(w, axis=1), SIGMA)}, args.repeat)
-    (t_sort, _), (t_old, old), (t_new, new) = best["sort"], best["old"], best["new"]
+    best = interleaved_best({"sort": (lambda: np.sort(w, axis=1), [()]),
+                             "old": (lambda: mode_sorted(np.sort(w, axis=1), SIGMA), [()]),
+                             "new": (lambda: kde_mode_sorted(np.sort(w, axis=1), SIGMA), [()])},
+                            args.repeat)
+    t_sort, t_old, t_new = best["sort"], best["old"], best["new"]
+    old = mode_sorted(np.sort(w, axis=1), SIGMA)
+    new = kde_mode_sorted(np.sort(w, axis=1), SIGMA)
     f_old = kde_density(old[:, None], w, SIGMA)[:, 0]
     f_new = kde_density(new[:, None], w, SIGMA)[:, 0]
     rel = f_new / f_old - 1.0

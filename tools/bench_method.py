@@ -113,7 +113,7 @@ class NaiveDetector:
         return best
 
 
-def _interleaved_best(jobs: dict, passes: int) -> dict:
+def interleaved_best(jobs: dict, passes: int) -> dict:
     """Best (minimum) over ``passes`` of the mean time per call of each job, in s.
 
     ``jobs`` maps a name to ``(fn, args_list)``. The passes of all jobs are interleaved, so every
@@ -161,10 +161,10 @@ def main() -> int:
 
     det.detect(H[:1000], Q[:1000])                                     # warm-up
     singles = [(H[i], Q[i]) for i in range(args.single)]
-    t_single = _interleaved_best({"single": (det.detect, singles),
+    t_single = interleaved_best({"single": (det.detect, singles),
                                   "raw_single": (raw_det.detect, singles),
                                   "naive": (naive.detect, singles[:args.naive])}, args.passes)
-    t_batch = _interleaved_best({"batch": (det.detect, [(H, Q)]),
+    t_batch = interleaved_best({"batch": (det.detect, [(H, Q)]),
                                  "raw_batch": (raw_det.detect, [(H, Q)])}, max(3, args.passes // 2))
     single, raw_single, naive_t = t_single["single"], t_single["raw_single"], t_single["naive"]
     batch, raw_batch = t_batch["batch"] / len(H), t_batch["raw_batch"] / len(H)
