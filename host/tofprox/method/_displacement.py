@@ -24,7 +24,7 @@ from functools import lru_cache
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 
-__all__ = ["DEFAULT_LEVELS", "quantile_functions", "cdf_at_edges", "reconstruct", "DisplacementTable"]
+__all__ = ["DEFAULT_LEVELS", "quantile_functions", "DisplacementTable"]
 
 #: Quantile levels per profile (L): two per detection bin of the paper's 66-bin range, so a
 #: level never spans more than about half a bin of a peak (the reconstruction residual is kept
@@ -70,79 +70,59 @@ def quantile_functions(A: np.ndarray, levels: int = DEFAULT_LEVELS) -> tuple[np.
 
 
 @lru_cache(maxsize=16)
-def _stacking(N: int, L1: int, b: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(row shifts (N, 1), fp (N * L1,), x (N * (b + 1),))`` of :func:`cdf_at_edges` (read-only)."""
-    shift = np.arange(N, dtype=np.float64)[:, None]
+def _stacking(rows: int, L1: int, b: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(row shifts (rows, 1), fp (rows * L1,), x (rows * (b + 1),))`` of the one-interp CDF of
+    :meth:`DisplacementTable.finish` (read-only): row r's positions move by ``r (b + 1)`` and its
+    CDF values by r, so the rows concatenated are one monotone function."""
+    shift = np.arange(rows, dtype=np.float64)[:, None]
     fp = (np.arange(L1) / (L1 - 1) + shift).ravel()
-    x = (np.arange(b + 1, dtype=np.float64) + shift * (b + 1)).ravel()
+    x = np.arange(rows * (b + 1), dtype=np.float64)
     for a in (shift, fp, x):
         a.setflags(write=False)
-    return shift, fp, x
-
-
-def _shifted_cdf(Qf: np.ndarray, b: int) -> np.ndarray:
-    """The CDF at the bin edges plus the row index r, (N, b + 1) (see :func:`cdf_at_edges`)."""
-    N, L1 = Qf.shape
-    shift, fp, x = _stacking(N, L1, b)
-    xp = Qf + shift * (b + 1)
-    return np.interp(x, xp.ravel(), fp).reshape(N, b + 1)
-
-
-def cdf_at_edges(Qf: np.ndarray, b: int) -> np.ndarray:
-    """``(N, b + 1)`` CDF at the bin edges 0..b of the quantile functions Qf (N, L + 1).
-
-    One ``np.interp`` for all rows: row r's positions are shifted by ``r * (b + 1)`` and its CDF
-    values by r, so the concatenation is monotone and the gaps between rows interpolate to the
-    row's own 0 or 1.
-    """
-    C = _shifted_cdf(Qf, b)
-    C -= _stacking(*Qf.shape, b)[0]
-    return C
-
-
-def reconstruct(mass: np.ndarray, Qf: np.ndarray, b: int) -> np.ndarray:
-    """``(N, b)`` bin masses of the profiles given by their mass (N,) and quantile functions.
-
-    The row shift of :func:`cdf_at_edges` cancels in the differences (to ~N x 1e-16).
-    """
-    out = np.diff(_shifted_cdf(Qf, b), axis=1)
-    out *= mass[:, None]
-    return out
+    return shift * (b + 1), fp, x
 
 
 class DisplacementTable:
     """Per-node columns that :func:`~tofprox.method._interpolate.blend` mixes for displacement
-    interpolation of one non-negative per-node statistic (b bins), and the step back.
+    interpolation of k non-negative per-node statistics (b bins each), and the step back.
 
-    The table is ``[residual (b), mass (1), Qf (L + 1)]`` per node; a blend of rows of it gives
-    the linear blend of the residual, mass and quantile functions, from which :meth:`finish`
-    returns the predicted profile.
+    ``A`` is (P, b) (one statistic) or (P, k, b) (k side by side, e.g. mean and variance). The
+    table is ``[residuals (k b) | masses (k) | quantile functions (k (L + 1))]`` per node, the
+    j-th quantile function stored plus ``j (b + 1)``. A blend of rows gives the linear blend of
+    all of them (weights sum to 1), from which :meth:`finish` returns the predicted profiles:
+    the CDF at the bin edges of every row and statistic by one ``np.interp`` (row r's k
+    functions moved by a further ``r k (b + 1)``, so all of them concatenated are monotone and
+    the gaps between them interpolate to the function's own 0 or 1), then bin masses as its
+    differences (the shifts cancel, to ~1e-16 x rows) times the blended mass, plus the residual.
+    The residual ``A - reconstruct(A)`` (the CDF is taken as linear between quantile levels)
+    makes the prediction exact at every node.
     """
 
     def __init__(self, A: np.ndarray, levels: int = DEFAULT_LEVELS) -> None:
         A = np.asarray(A, dtype=np.float64)
-        self.b = A.shape[1]
-        self.levels = levels
-        pos = np.maximum(A, 0.0)
-        mass, Qf = quantile_functions(pos, levels)
-        residual = A - reconstruct(mass, Qf, self.b)
-        self.columns = np.concatenate([residual, mass[:, None], Qf], axis=1)
+        self._one = A.ndim == 2
+        A3 = A[:, None, :] if self._one else A
+        P, self.k, self.b = A3.shape
+        self._L1 = levels + 1
+        mass, Qf = quantile_functions(np.maximum(A3.reshape(P * self.k, self.b), 0.0), levels)
+        Qf = Qf.reshape(P, self.k, self._L1) + (self.b + 1) * np.arange(self.k)[:, None]
+        self.columns = np.concatenate([np.zeros((P, self.k * self.b)), mass.reshape(P, self.k),
+                                       Qf.reshape(P, -1)], axis=1)
+        recon = self.finish(self.columns)
+        self.columns[:, :self.k * self.b] = (A3 - (recon[:, None] if self._one else recon)).reshape(P, -1)
         self.width = self.columns.shape[1]
-        self._edges = np.arange(self.b + 1, dtype=np.float64)
-        self._levels = np.arange(levels + 1) / levels
-
-    def finish_one(self, blended: np.ndarray) -> np.ndarray:
-        """:meth:`finish` of one blended row (width,) -> (b,) (single-frame path)."""
-        b = self.b
-        C = np.interp(self._edges, blended[b + 1:], self._levels)
-        out = np.diff(C)
-        out *= blended[b]
-        out += blended[:b]
-        return out
 
     def finish(self, blended: np.ndarray) -> np.ndarray:
-        """Predicted (N, b) profiles from blended rows (N, width) of :attr:`columns`."""
-        b = self.b
-        out = reconstruct(blended[:, b], blended[:, b + 1:], b)
-        out += blended[:, :b]
-        return out
+        """Predicted profiles from blended rows (N, width) of :attr:`columns`: (N, b) for a
+        (P, b) table, (N, k, b) for a (P, k, b) one."""
+        n, k, b = len(blended), self.k, self.b
+        kb = k * b
+        shift, fp, x = _stacking(n * k, self._L1, b)
+        xp = blended[:, kb + k:]
+        if n > 1:
+            xp = xp + shift[::k]                 # row r: a further r k (b + 1)
+        C = np.interp(x, xp.ravel(), fp).reshape(n, k, b + 1)
+        out = np.subtract(C[:, :, 1:], C[:, :, :-1])
+        out *= blended[:, kb:kb + k, None]
+        out += blended[:, :kb].reshape(n, k, b)
+        return out[:, 0] if self._one else out

@@ -13,7 +13,7 @@
   leave-one-out error E per node (:mod:`._loo`), added as ``g(w) * blend(E)``.
 
 Everything per node goes into one table whose rows :func:`~._interpolate.blend` mixes in one
-gather: ``[M, V | Mdisp, Vdisp, alpha | E]``.
+gather: ``[M, V | transport columns of (M, V), alpha | E]``.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ import numpy as np
 
 from tofprox.method._displacement import DisplacementTable
 from tofprox.method._interpolate import blend
-from tofprox.method._loo import error_weight, loo_error_grid, loo_error_scattered, loo_neighbours
+from tofprox.method._loo import loo_error_grid, loo_error_scattered, loo_neighbours
 
 __all__ = ["ExpectedTable"]
 
@@ -44,7 +44,7 @@ class ExpectedTable:
         b = M.shape[1]
         self.b = b
         parts = [M, V]
-        self.tab_m = self.tab_v = None
+        self.disp = None            # DisplacementTable of (mean, variance), or None
         self.alpha = None
         E = None
         if displacement or interpolation_variance:
@@ -52,56 +52,38 @@ class ExpectedTable:
             e_lin = _loo(M, V, n_frames, J, count, hood, lambda v, w: blend(M, v, w))
             E = e_lin
         if displacement:
-            self.tab_m, self.tab_v = DisplacementTable(M, levels), DisplacementTable(V, levels)
+            self.disp = DisplacementTable(np.stack([M, V], axis=1), levels)
             e_disp = _loo(M, V, n_frames, J, count, hood,
-                          lambda v, w: self.tab_m.finish(blend(self.tab_m.columns, v, w)))
+                          lambda v, w: self.disp.finish(blend(self.disp.columns, v, w))[:, 0])
             self.alpha = (e_disp.sum(axis=1) < e_lin.sum(axis=1)).astype(np.float64)
             E = np.where(self.alpha[:, None] > 0, e_disp, e_lin)
-            parts += [self.tab_m.columns, self.tab_v.columns, self.alpha[:, None]]
+            parts += [self.disp.columns, self.alpha[:, None]]
         self.loo_error = E if interpolation_variance else None
         if self.loo_error is not None:
             parts.append(self.loo_error)
         self.table = np.ascontiguousarray(np.concatenate(parts, axis=1))
-        self._wd = 0 if self.tab_m is None else self.tab_m.width
+        self._wd = 0 if self.disp is None else self.disp.width
 
-    def finish(self, blended: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(mu, var)`` (N, b) from blended table rows (N, width) at barycentric weights (N, k)."""
-        b, wd = self.b, self._wd
-        mu = blended[:, :b].copy()
-        var = blended[:, b:2 * b].copy()
-        k = 2 * b
-        if self.tab_m is not None:
-            a = blended[:, k + 2 * wd]
-            use = np.flatnonzero(a > 0)
-            if len(use) == len(a):                        # every row: no fancy indexing
-                mu += a[:, None] * (self.tab_m.finish(blended[:, k:k + wd]) - mu)
-                var += a[:, None] * (self.tab_v.finish(blended[:, k + wd:k + 2 * wd]) - var)
-            elif len(use):
-                au = a[use, None]
-                mu[use] += au * (self.tab_m.finish(blended[use, k:k + wd]) - mu[use])
-                var[use] += au * (self.tab_v.finish(blended[use, k + wd:k + 2 * wd]) - var[use])
-            k += 2 * wd + 1
-        if self.loo_error is not None:
-            var += error_weight(weights)[:, None] * blended[:, k:k + b]
-        return mu, var
+    def finish(self, blended: np.ndarray, g) -> np.ndarray:
+        """``[mu, var]`` (N, 2, b) from blended table rows (N, width).
 
-    def finish_one(self, row: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`finish` of one blended row (width,) at weights w (k,) -> (b,), (b,)."""
+        ``g``: the error weights :func:`~._loo.error_weight` of the rows' barycentric weights,
+        (N, 1) or a float (one row); unused without ``interpolation_variance``.
+        """
         b, wd = self.b, self._wd
-        mu = row[:b]
-        var = row[b:2 * b]
-        k = 2 * b
-        if self.tab_m is not None:
-            a = float(row[k + 2 * wd])
-            if a > 0:
-                mu = mu + a * (self.tab_m.finish_one(row[k:k + wd]) - mu)
-                var = var + a * (self.tab_v.finish_one(row[k + wd:k + 2 * wd]) - var)
-            k += 2 * wd + 1
-        var = var.copy() if var.base is row else var
+        n = len(blended)
+        lin = blended[:, :2 * b].reshape(n, 2, b)             # the linear blend of M and V
+        if self.disp is None:
+            out = lin.copy()
+        else:                                                 # lin + a (transport - lin)
+            out = self.disp.finish(blended[:, 2 * b:2 * b + wd])
+            out -= lin
+            out *= blended[:, 2 * b + wd, None, None]
+            out += lin
         if self.loo_error is not None:
-            g = 0.5 * (1.0 - float(w.dot(w)))
-            var += (g * g) * row[k:k + b]
-        return mu, var
+            k = 2 * b + (wd + 1 if wd else 0)
+            out[:, 1] += g * blended[:, k:k + b]
+        return out
 
 
 def _loo(M, V, n_frames, J, count, hood, predict_mean):

@@ -25,6 +25,7 @@ from tofprox.method._detect import _run_argmax, check_setup
 from tofprox.method._expected import ExpectedTable
 from tofprox.method._excess import runs_of, split_run, z_threshold
 from tofprox.method._interpolate import blend_into
+from tofprox.method._loo import error_weight
 from tofprox.method._model import ReferenceModel
 from tofprox.method._params import N_BINS
 from tofprox.method._peaks import subbin_peaks
@@ -42,6 +43,9 @@ _distance_of = itemgetter(3)
 #: Rows per block of the expected-histogram step (its gather, ~4 x 600 floats per row, stays in
 #: L2 cache).
 _BLOCK_ROWS = 128
+
+#: E|N(0, 1)|, the mean absolute value of unit Gaussian noise.
+_SQRT_2_PI = math.sqrt(2.0 / math.pi)
 
 
 class TofproxDetector:
@@ -89,6 +93,7 @@ class TofproxDetector:
         self.loo_error = self._exp.loo_error
         # Ambient (DC) level of the reference sweep in counts, at J_1 as the calibration sees it.
         self._dc_ref = float(kde_mode(model.m1_raw[self._window], base.kde_sigma)) if base.preprocess else 0.0
+        self._sd_ref = math.sqrt(max(self._dc_ref, 0.0))
 
     # ----------------------------------------------------------------- public
     def detect(self, hist, q, boot_counter: int | None = None):
@@ -156,15 +161,15 @@ class TofproxDetector:
             return None
         sd = np.sqrt(np.maximum(dc, 0.0))
         n_bg = (np.abs(X) * l1[:, None] < 2.0 * sd[:, None]).sum(axis=1)
-        extra = n_bg * np.sqrt(2.0 / np.pi) * np.maximum(sd - np.sqrt(max(self._dc_ref, 0.0)), 0.0)
+        extra = n_bg * _SQRT_2_PI * np.maximum(sd - self._sd_ref, 0.0)
         return np.minimum(extra / l1, 0.5)
 
-    def _extra_l1_one(self, x: np.ndarray, dc: float, l1: float) -> float:
-        """:meth:`_extra_l1` of one normalised window x (w,) with its dc and l1 (counts)."""
+    def _extra_l1_one(self, ac: np.ndarray, dc: float, l1: float) -> float:
+        """:meth:`_extra_l1` of one frame from its offset-free window's absolute counts ac (w,),
+        its dc and l1 (counts)."""
         sd = math.sqrt(max(dc, 0.0))
-        n_bg = int(np.count_nonzero(np.abs(x) < 2.0 * sd / l1))
-        extra = n_bg * math.sqrt(2.0 / math.pi) * max(sd - math.sqrt(max(self._dc_ref, 0.0)), 0.0)
-        return min(extra / l1, 0.5)
+        n_bg = int(np.count_nonzero(ac < 2.0 * sd))
+        return min(n_bg * _SQRT_2_PI * max(sd - self._sd_ref, 0.0) / l1, 0.5)
 
     def _expected(self, Q: np.ndarray, dc: np.ndarray, l1: np.ndarray, extra: np.ndarray | None = None):
         """``(mu, var, inside)`` (N, b), (N, b), (N,) at joint states Q, in blocks of rows whose
@@ -184,7 +189,8 @@ class TofproxDetector:
             sl = slice(r0, min(n, r0 + blk))
             k = sl.stop - r0
             rows = blend_into(self._table, vertices[sl], weights[sl], blended[:k], work)
-            m, v = self._exp.finish(rows, weights[sl])
+            mv = self._exp.finish(rows, error_weight(weights[sl])[:, None])
+            m, v = mv[:, 0], mv[:, 1]
             if extra is not None:
                 m *= (1.0 - extra[sl])[:, None]
             if amb is not None:
@@ -204,24 +210,27 @@ class TofproxDetector:
         if self._calib_w is not None:
             x = x + self._calib_w
         base = self.params.base
-        dc = l1 = None
         if base.preprocess:
             dc = kde_mode_1d(x, base.kde_sigma)
             x = x - dc
-            l1 = float(np.add.reduce(np.abs(x)))
+            ac = np.abs(x)
+            l1 = float(np.add.reduce(ac))
             if not l1 > 0:
                 raise InvalidInputError("the histogram is flat: nothing left after ambient removal",
                                         "check the sensor output, or disable preprocessing")
-            x = x / l1
+            x /= l1
         t = x[self._cols]
-        mu, var = self._exp.finish_one(w.dot(self._table.take(vertices, 0)), w)
-        if dc is not None and self.params.ambient_normalisation:
-            mu = mu * (1.0 - self._extra_l1_one(x, dc, l1))
-        if dc is not None and self.params.ambient_variance:
+        g = 0.5 * (1.0 - float(w.dot(w)))                  # error_weight of w
+        mu, var = self._exp.finish(w.dot(self._table.take(vertices, 0))[None], g * g)[0]
+        if base.preprocess and self.params.ambient_normalisation:
+            mu *= 1.0 - self._extra_l1_one(ac, dc, l1)
+        if base.preprocess and self.params.ambient_variance:
             var += max(dc - self._dc_ref, 0.0) / (l1 * l1)
         np.maximum(var, self.variance_floor, out=var)
         d = t - mu
-        p = np.exp(-(d * d) / (2.0 * var))
+        p = d * d
+        p /= var * -2.0                      # = -(d²) / (2 var), bit for bit
+        np.exp(p, out=p)
         flags = (p < base.t).tobytes()
         if self._min_run not in flags:
             return _new_detection(None, (), p, self._first, False)
