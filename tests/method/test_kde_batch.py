@@ -1,11 +1,11 @@
 # SPDX-License-Identifier: MIT
-"""The batched exact KDE mode (tofprox.method._kde_batch) against brute force and _mode_sorted."""
+"""The batched exact KDE mode (tofprox.method._kde_batch) against brute force and the one-frame search."""
 
 import numpy as np
 import pytest
 
 from tofprox.method._kde_batch import kde_mode_sorted
-from tofprox.method._kde_robust import mode_sorted as _mode_sorted
+from tofprox.method._kde_single import kde_mode_1d
 from tofprox.method._preprocess import kde_density
 
 from kde_cases import (SIGMA, benchmark_like as _benchmark_like, brute_force as _brute_force,
@@ -48,14 +48,13 @@ def test_two_equal_clusters_pick_one_of_them():
     assert abs(kde_mode_sorted(h, SIGMA)[0] - 10.0) < 1e-3 or abs(kde_mode_sorted(h, SIGMA)[0] - 60.0) < 1e-3
 
 
-def test_agrees_with_mode_sorted_on_benchmark_like_rows():
+def test_agrees_with_the_one_frame_search_on_benchmark_like_rows():
     H = np.sort(np.concatenate([_benchmark_like(np.random.default_rng(3), 3000),
                                 _calibrated(np.random.default_rng(4), 1000)]), axis=1)
     ours = kde_mode_sorted(H, SIGMA)
-    ref = _mode_sorted(H, SIGMA)
+    ref = np.array([kde_mode_1d(h, SIGMA) for h in H])
     f_ours = kde_density(ours[:, None], H, SIGMA)[:, 0]
     f_ref = kde_density(ref[:, None], H, SIGMA)[:, 0]
-    assert (f_ours >= f_ref * (1 - 1e-6)).all()
     assert np.abs(f_ours / f_ref - 1).max() < 1e-6
 
 
@@ -69,21 +68,28 @@ def test_other_sigma_matches_brute_force():
 
 @pytest.mark.parametrize("make", [_two_plateaus, _two_close_modes, _mixtures, _benchmark_like])
 def test_fast_path_resolves_hard_rows_itself(make, monkeypatch):
-    """The general path (_kde_robust.mode_sorted) takes over < 2% of the rows, and the rest are exact."""
-    import tofprox.method._kde_robust as robust
+    """The general one-row search (kde_mode_1d) takes over < 2% of the rows, the rest are exact."""
+    import tofprox.method._kde_single as single
 
     handed_over = []
 
     def spy(v, sigma):
-        handed_over.append(len(v))
-        return np.array([np.nan] * len(v))      # rows it would decide show up as failures below
+        handed_over.append(1)
+        return np.nan                           # rows it would decide show up as failures below
 
-    monkeypatch.setattr(robust, "mode_sorted", spy)
+    monkeypatch.setattr(single, "kde_mode_1d", spy)
     H = np.sort(make(np.random.default_rng(5), 400), axis=1)
     modes = kde_mode_sorted(H, SIGMA)
     assert sum(handed_over) < 0.02 * len(H)
     fast = np.isfinite(modes)
     _assert_exact(H[fast][:150], modes[fast][:150])
+
+
+def test_sparse_rows_go_to_the_one_frame_search_and_stay_exact():
+    # Values spread over ~1e4 counts (> 200 nodes of the recurrence grid): handed over whole.
+    rng = np.random.default_rng(6)
+    H = np.sort(np.concatenate([rng.uniform(0, 1e4, (20, 70)), rng.normal(5e3, 2.0, (20, 10))], axis=1), axis=1)
+    _assert_exact(H, kde_mode_sorted(H, SIGMA))
 
 
 def test_bad_shapes_and_sigma_are_refused():

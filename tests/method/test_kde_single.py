@@ -79,10 +79,13 @@ def test_a_very_wide_spread_is_exact_with_clipped_exponents():
     assert kde_mode_1d(h, 5.0) == pytest.approx(_exact_mode(h), abs=1e-6)
 
 
-def test_beyond_the_grid_limit_hands_over_to_the_batch_path():
-    h = np.linspace(0, 1e5, 80)       # uniform: the interval is the whole range, > MAX_GRID steps
-    h[40] += 1.0
-    assert kde_mode_1d(h, 5.0) == pytest.approx(float(kde_mode(h[None], 5.0)[0]), abs=1e-9)
+@pytest.mark.parametrize("spread", [1e5, 1e7])
+def test_beyond_the_grid_limit_the_search_goes_piece_by_piece_and_stays_exact(spread):
+    # Uniformly spread values (the interval is the whole range, > MAX_GRID steps) with a cluster
+    # of three far from the ends: the only maximum is at the cluster.
+    h = np.linspace(0, spread, 80)
+    h[[10, 11]] = h[50] + np.array([0.5, 1.5])
+    assert kde_mode_1d(h, 5.0) == pytest.approx(_exact_mode(h[[10, 11, 50]]), abs=1e-6)
 
 
 @pytest.mark.parametrize("sigma", [1, 2.5, 5.0, 12.0])

@@ -29,7 +29,8 @@ For each sorted row h (n values, counts) find the global maximiser x* of
    step by < 1e-4 count). Candidates that fail get up to six float64 safeguarded Newton steps.
    A row's mode is its candidate with the highest float64 f (evaluated only in rows with several
    candidates). Rows with a candidate that still fails, or with more than 200 nodes (sparse
-   rows), are recomputed by :func:`tofprox.method._kde_robust.mode_sorted`.
+   rows), are recomputed one by one by :func:`tofprox.method._kde_single.kde_mode_1d`, which
+   makes no such assumptions.
 
 Not proven: that the cell holding x* always shows an interior cubic maximum (a near-degenerate
 flat top could hide it within err); tests/method/test_kde_batch.py checks against brute force.
@@ -41,7 +42,7 @@ import math
 
 import numpy as np
 
-from tofprox.method import _kde_robust
+from tofprox.method import _kde_single
 from tofprox.method._validate import InvalidInputError
 
 __all__ = ["kde_mode_sorted"]
@@ -97,10 +98,8 @@ def kde_mode_sorted(v, sigma: float) -> np.ndarray:
         for k in range(0, sel.size, _CHUNK):
             part = sel[k:k + _CHUNK]
             out[part], redo[part] = _solve(v[part], lo[part], _NODE_BUCKETS[b], sigma)
-    if redo.any():
-        sel = np.flatnonzero(redo)
-        for k in range(0, sel.size, _CHUNK):
-            out[sel[k:k + _CHUNK]] = _kde_robust.mode_sorted(v[sel[k:k + _CHUNK]], sigma)
+    for i in np.flatnonzero(redo).tolist():              # rare: the general one-row search
+        out[i] = _kde_single.kde_mode_1d(v[i], sigma)
     return out
 
 

@@ -14,7 +14,8 @@ handful of whole-array steps:
    bins in the window), the runs ``h_(j) .. h_(j+m-1)`` no wider than 2r narrow it to
    ``[min_j h_(j+m-1) - r, max_j h_(j) + r]``. Values more than 9σ outside the interval weigh
    below exp(-34) at every point searched below and are dropped.
-2. **Coarse grid** at step s = σ/2 over that interval.
+2. **Coarse grid** at step s = σ/2 over that interval (an interval of more than MAX_GRID points,
+   values spread over more than ~2,000σ, is searched piece by piece, see :func:`_search_pieces`).
 3. **Candidates with a proof.** Every kernel has ``K'' >= -K/σ²``, so ``f'' >= -f*/σ²`` and the grid
    point nearest the maximiser x* (within s/2) has ``f >= f*·(1 - s²/8σ²) = f*·31/32``. Every grid
    point with f at least 31/32 of the sampled maximum is a candidate; x* lies within s/2 of one.
@@ -48,7 +49,7 @@ import numpy as np
 
 __all__ = ["kde_mode_1d", "MAX_GRID"]
 
-#: Coarse grid points beyond which :func:`kde_mode_1d` hands over to the batch path (wide spread).
+#: Coarse grid points of the cached tables; wider intervals are searched piece by piece.
 MAX_GRID = 4096
 _COARSE_STEP_SIGMAS = 0.5
 _CANDIDATE_FRACTION = 1.0 - _COARSE_STEP_SIGMAS ** 2 / 8.0    # 31/32, see step 3
@@ -101,7 +102,8 @@ def kde_mode_1d(window, sigma: float = 5.0) -> float:
     v = np.array(window, dtype=np.float64)        # a copy, sorted in place (cheaper than np.sort)
     v.sort()
     n = v.size
-    coarse, fine, r, inv_8s2, inv_step, h, inv_sigma = _TABLES.get(sigma) or _tables(float(sigma))
+    tables = _TABLES.get(sigma) or _tables(float(sigma))
+    r, inv_8s2, inv_step = tables[2], tables[3], tables[4]
 
     # 1. Lower bound F0 from the narrowest run of q values, then the provable interval.
     q = max(1, n // 4)
@@ -118,10 +120,39 @@ def kde_mode_1d(window, sigma: float = 5.0) -> float:
             if ok:                    # always, as F0 is attained; kept for round-off safety
                 lo = max(lo, v.item(ok[0] + need - 1) - r)
                 hi = min(hi, v.item(ok[-1]) + r)
+    if int((hi - lo) * inv_step) + 2 <= MAX_GRID:
+        return _search(v, lo, hi, sigma, tables)
+    return _search_pieces(v, lo, hi, sigma, tables)
+
+
+def _search_pieces(v: np.ndarray, lo: float, hi: float, sigma: float, tables: tuple) -> float:
+    """Steps 2-5 on an interval of more than MAX_GRID coarse points (values spread over more than
+    ~2,000σ), piece by piece of MAX_GRID - 2 steps on the same lattice. Only pieces within
+    ``_FAR_SIGMAS`` σ of a value are searched: the maximiser is within σ·sqrt(2 ln n) of one
+    (elsewhere f < n·exp(-ln n) = 1 <= f(h_i)). The piece result of highest density wins."""
+    span = (MAX_GRID - 2) * _COARSE_STEP_SIGMAS * sigma
+    far = _FAR_SIGMAS * sigma
+    first = np.floor((v - far - lo) / span).astype(np.intp)
+    last = np.floor((v + far - lo) / span).astype(np.intp)
+    pieces = np.unique(np.concatenate([first, last]))      # far << span: at most these two
+    pieces = pieces[(pieces >= 0) & (lo + pieces * span <= hi)].tolist()
+    best_x, best_f = lo, -1.0
+    for j in pieces:
+        p_lo, p_hi = lo + j * span, min(hi, lo + (j + 1) * span)
+        if v.searchsorted(p_lo - far) == v.searchsorted(p_hi + far, side="right"):
+            continue                                        # no value near this piece
+        x = _search(v, p_lo, p_hi, sigma, tables)
+        near = v[v.searchsorted(x - far):v.searchsorted(x + far)] - x
+        f = float(np.exp(near * near * (-0.5 / (sigma * sigma))).sum())
+        if f > best_f:
+            best_x, best_f = x, f
+    return best_x
+
+
+def _search(v: np.ndarray, lo: float, hi: float, sigma: float, tables: tuple) -> float:
+    """Steps 2-5 over [lo, hi] (at most MAX_GRID coarse points) of the sorted values v."""
+    coarse, fine, _, _, inv_step, h, inv_sigma = tables
     size = int((hi - lo) * inv_step) + 2
-    if size > MAX_GRID:
-        from tofprox.method._preprocess import kde_mode   # a very wide spread: the batch path
-        return float(kde_mode(v, sigma))
     far = _FAR_SIGMAS * sigma
     if v.item(-1) > hi + far:
         v = v[:v.searchsorted(hi + far)]

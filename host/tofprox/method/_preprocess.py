@@ -2,18 +2,18 @@
 
 The DC offset of a histogram h is ``argmax_x sum_i N(x; h_i, sigma)`` (paper eq. 1). It is found
 as the global maximum of the kernel density, not by mean-shift from a seed (mean-shift from the
-median stops at the wrong plateau in half of real histograms, sensor-model.md §9). Three searches
-share the same provable search interval (a lower bound F0 of the maximum density, then
+median stops at the wrong plateau in half of real histograms, sensor-model.md §9). Two searches
+share the same kind of provable search interval (a lower bound F0 of the maximum density, then
 ``f(x) <= #{i : |h_i - x| < r} + n·exp(-r²/2σ²)``):
 
-* :func:`kde_mode_1d` (``_kde_single.py``), one histogram with ~30 numpy calls: the single-frame
-  path of :class:`~tofprox.method.Detector`.
-* :func:`kde_mode` -> ``_kde_batch.kde_mode_sorted``, many histograms: a grid by recurrence,
-  candidate cells with an error bound, Halley/Newton refinement on a flat candidate list.
-* ``_kde_robust.mode_sorted``, the general path the batch search hands its uncertain rows to.
+* :func:`kde_mode_1d` (``_kde_single.py``), one histogram with ~30 numpy calls, any spread: the
+  single-frame path of both detectors.
+* :func:`kde_mode` -> ``_kde_batch.kde_mode_sorted``, many histograms: a float32 grid by
+  recurrence, candidate cells with an error bound, Halley/Newton refinement on a flat candidate
+  list; the rows it cannot certify (sparse, or not converged) go to :func:`kde_mode_1d`.
 
-All three agree with a brute-force 0.001-count search: the density at the result is within 1e-6
-(relative) of the brute-force maximum (tests/method/test_preprocess.py, test_kde_batch.py).
+Both agree with a brute-force 0.001-count search: the density at the result is within 1e-6
+(relative) of the brute-force maximum (tests/method/test_kde_*.py, test_preprocess.py).
 """
 
 from __future__ import annotations
