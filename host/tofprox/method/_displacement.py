@@ -104,6 +104,7 @@ class DisplacementTable:
         A3 = A[:, None, :] if self._one else A
         P, self.k, self.b = A3.shape
         self._L1 = levels + 1
+        self._stack_one = _stacking(self.k, self._L1, self.b)
         mass, Qf = quantile_functions(np.maximum(A3.reshape(P * self.k, self.b), 0.0), levels)
         Qf = Qf.reshape(P, self.k, self._L1) + (self.b + 1) * np.arange(self.k)[:, None]
         self.columns = np.concatenate([np.zeros((P, self.k * self.b)), mass.reshape(P, self.k),
@@ -117,11 +118,13 @@ class DisplacementTable:
         (P, b) table, (N, k, b) for a (P, k, b) one."""
         n, k, b = len(blended), self.k, self.b
         kb = k * b
-        shift, fp, x = _stacking(n * k, self._L1, b)
-        xp = blended[:, kb + k:]
-        if n > 1:
-            xp = xp + shift[::k]                 # row r: a further r k (b + 1)
-        C = np.interp(x, xp.ravel(), fp).reshape(n, k, b + 1)
+        if n == 1:
+            _, fp, x = self._stack_one
+            xp = blended[0, kb + k:]
+        else:
+            shift, fp, x = _stacking(n * k, self._L1, b)
+            xp = (blended[:, kb + k:] + shift[::k]).ravel()       # row r: a further r k (b + 1)
+        C = np.interp(x, xp, fp).reshape(n, k, b + 1)
         out = np.subtract(C[:, :, 1:], C[:, :, :-1])
         out *= blended[:, kb:kb + k, None]
         out += blended[:, :kb].reshape(n, k, b)

@@ -63,6 +63,10 @@ class ExpectedTable:
             parts.append(self.loo_error)
         self.table = np.ascontiguousarray(np.concatenate(parts, axis=1))
         self._wd = 0 if self.disp is None else self.disp.width
+        # Where every node chose one interpolant, a is 0 or sum(w) = 1 (to rounding) everywhere:
+        # that interpolant alone, without the blend.
+        self._only = (None if self.alpha is None or 0.0 < self.alpha.mean() < 1.0
+                      else ("transport" if self.alpha.mean() == 1.0 else "linear"))
 
     def finish(self, blended: np.ndarray, g) -> np.ndarray:
         """``[mu, var]`` (N, 2, b) from blended table rows (N, width).
@@ -72,10 +76,12 @@ class ExpectedTable:
         """
         b, wd = self.b, self._wd
         n = len(blended)
-        lin = blended[:, :2 * b].reshape(n, 2, b)             # the linear blend of M and V
-        if self.disp is None:
-            out = lin.copy()
+        if self._only == "transport":
+            out = self.disp.finish(blended[:, 2 * b:2 * b + wd])
+        elif self.disp is None or self._only == "linear":
+            out = blended[:, :2 * b].reshape(n, 2, b).copy()  # the linear blend of M and V
         else:                                                 # lin + a (transport - lin)
+            lin = blended[:, :2 * b].reshape(n, 2, b)
             out = self.disp.finish(blended[:, 2 * b:2 * b + wd])
             out -= lin
             out *= blended[:, 2 * b + wd, None, None]
