@@ -10,7 +10,8 @@ a quarter of them with an object.
 * ours, batched: ``Detector.detect(H (N, 128), Q (N, 6))``.
 * ours without preprocessing (core: interpolation + likelihood + segments; no KDE).
 * tofprox: tofprox's own detector (``TofproxDetector``, every feature on) on the same model and
-  frames, single frame and batched (targets: <= 50 µs, >= 100,000 frames/s).
+  frames, single frame and batched (targets, issue 13: <= 50 µs single, >= 100,000 frames/s
+  batched, printed beside the paper's method measured in the same run).
 * naive: the text taken literally, per frame: KDE mode by a 0.5-count grid search over
   [min h - 3σ, median h + 3σ] (sensor-model.md §9), Delaunay.find_simplex + barycentric weights
   (scipy, "QJ"), then Python loops over bins for the likelihood, flags and segments.
@@ -164,6 +165,9 @@ def main() -> int:
     ours = det.detect(H[:n_chk], Q[:n_chk]).distance_m
     theirs = np.array([np.nan if (d := naive.detect(H[i], Q[i])) is None else d for i in range(n_chk)])
     agree = float(np.mean((np.isnan(ours) & np.isnan(theirs)) | np.isclose(ours, theirs)))
+    # tofprox's single-frame path against its batch (the same segments, frame by frame).
+    tof_rows = tof.detect(H[:n_chk], Q[:n_chk]).segments
+    tof_agree = float(np.mean([tof.detect(H[i], Q[i]).segments == tof_rows[i] for i in range(n_chk)]))
 
     det.detect(H[:1000], Q[:1000])                                     # warm-up
     tof.detect(H[:1000], Q[:1000])
@@ -190,14 +194,17 @@ def main() -> int:
     for name, sec in rows:
         print(f"{name:<44}{sec * 1e6:>11.1f} µs{1 / sec:>14,.0f}")
     print(f"speed-up vs naive: single {naive_t / single:.1f}x, batched {naive_t / batch:.1f}x "
-          f"(targets: single <= 50 µs, batched >= 100,000 frames/s, >= 20x naive)")
+          f"(paper's method targets: single <= 50 µs, batched >= 100,000 frames/s, >= 20x naive)")
     print(f"agreement with naive on {n_chk} frames (same closest distance or both none): {agree:.1%} "
           "(differences: naive KDE is a 0.5-count grid, Delaunay vs Kuhn simplices)")
-    print(f"targets met: single<=50us={single <= 50e-6} batched>=1e5/s={1 / batch >= 1e5} "
+    print(f"tofprox single frame = its batch row on {n_chk} frames (same segments): {tof_agree:.1%}")
+    print(f"paper's method targets met: single<=50us={single <= 50e-6} batched>=1e5/s={1 / batch >= 1e5} "
           f">=20x naive={naive_t / batch >= 20}")
-    print(f"tofprox detector targets met: single<=50us={tof_single <= 50e-6} "
-          f"batched>=1e5/s={1 / tof_batch >= 1e5} (paper's method in the same run: "
-          f"{single * 1e6:.1f} µs, {1 / batch:,.0f} frames/s)")
+    print(f"tofprox detector targets (single <= 50 µs, batched >= 100,000 frames/s, one core): "
+          f"single {tof_single * 1e6:.1f} µs met={tof_single <= 50e-6}, "
+          f"batched {1 / tof_batch:,.0f} frames/s met={1 / tof_batch >= 1e5}")
+    print(f"  paper's method in the same run: single {single * 1e6:.1f} µs, batched {1 / batch:,.0f} frames/s; "
+          f"tofprox / paper time: single {tof_single / single:.2f}x, batched {tof_batch / batch:.2f}x")
     return 0
 
 
