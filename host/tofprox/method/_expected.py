@@ -13,7 +13,7 @@
   leave-one-out error E per node (:mod:`._loo`), added as ``g(w) * blend(E)``.
 
 Everything per node goes into one table whose rows :func:`~._interpolate.blend` mixes in one
-gather: ``[M, V | transport columns of (M, V), alpha | E]``.
+gather: ``[M, V | transport columns of (M, V), alpha | E]`` (only the parts in use).
 """
 
 from __future__ import annotations
@@ -43,7 +43,6 @@ class ExpectedTable:
                  levels: int) -> None:
         b = M.shape[1]
         self.b = b
-        parts = [M, V]
         self.disp = None            # DisplacementTable of (mean, variance), or None
         self.alpha = None
         E = None
@@ -57,16 +56,28 @@ class ExpectedTable:
                           lambda v, w: self.disp.finish(blend(self.disp.columns, v, w))[:, 0])
             self.alpha = (e_disp.sum(axis=1) < e_lin.sum(axis=1)).astype(np.float64)
             E = np.where(self.alpha[:, None] > 0, e_disp, e_lin)
-            parts += [self.disp.columns, self.alpha[:, None]]
         self.loo_error = E if interpolation_variance else None
+        # The columns the blend needs. Where every node chose one interpolant, a is 0 or
+        # sum(w) = 1 (to rounding) everywhere: that interpolant alone, without the blend (and
+        # without the other's columns, which keeps the per-frame gather small).
+        share = None if self.alpha is None else float(self.alpha.mean())
+        use_lin = share is None or share < 1.0
+        use_tr = share is not None and share > 0.0
+        parts, k = [], 0
+        self._lin = self._tr = self._a = self._e = None
+        if use_lin:
+            parts += [M, V]
+            self._lin, k = slice(0, 2 * b), 2 * b
+        if use_tr:
+            parts.append(self.disp.columns)
+            self._tr, k = slice(k, k + self.disp.width), k + self.disp.width
+        if use_lin and use_tr:
+            parts.append(self.alpha[:, None])
+            self._a, k = k, k + 1
         if self.loo_error is not None:
             parts.append(self.loo_error)
+            self._e = slice(k, k + b)
         self.table = np.ascontiguousarray(np.concatenate(parts, axis=1))
-        self._wd = 0 if self.disp is None else self.disp.width
-        # Where every node chose one interpolant, a is 0 or sum(w) = 1 (to rounding) everywhere:
-        # that interpolant alone, without the blend.
-        self._only = (None if self.alpha is None or 0.0 < self.alpha.mean() < 1.0
-                      else ("transport" if self.alpha.mean() == 1.0 else "linear"))
 
     def finish(self, blended: np.ndarray, g) -> np.ndarray:
         """``[mu, var]`` (N, 2, b) from blended table rows (N, width).
@@ -74,21 +85,19 @@ class ExpectedTable:
         ``g``: the error weights :func:`~._loo.error_weight` of the rows' barycentric weights,
         (N, 1) or a float (one row); unused without ``interpolation_variance``.
         """
-        b, wd = self.b, self._wd
         n = len(blended)
-        if self._only == "transport":
-            out = self.disp.finish(blended[:, 2 * b:2 * b + wd])
-        elif self.disp is None or self._only == "linear":
-            out = blended[:, :2 * b].reshape(n, 2, b).copy()  # the linear blend of M and V
+        if self._lin is None:                                 # transport everywhere
+            out = self.disp.finish(blended[:, self._tr])
+        elif self._tr is None:                                # the linear blend of M and V
+            out = blended[:, self._lin].reshape(n, 2, self.b).copy()
         else:                                                 # lin + a (transport - lin)
-            lin = blended[:, :2 * b].reshape(n, 2, b)
-            out = self.disp.finish(blended[:, 2 * b:2 * b + wd])
+            lin = blended[:, self._lin].reshape(n, 2, self.b)
+            out = self.disp.finish(blended[:, self._tr])
             out -= lin
-            out *= blended[:, 2 * b + wd, None, None]
+            out *= blended[:, self._a, None, None]
             out += lin
-        if self.loo_error is not None:
-            k = 2 * b + (wd + 1 if wd else 0)
-            out[:, 1] += g * blended[:, k:k + b]
+        if self._e is not None:
+            out[:, 1] += g * blended[:, self._e]
         return out
 
 
