@@ -8,6 +8,8 @@ shadow-only fallback, the distance map, nearest first. Every feature is on, on f
 objects, brighter ambient (the ambient features act) and out-of-range joint states.
 """
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -39,20 +41,16 @@ def _reference(det, h, q):
     p = np.exp(-(x - mu) ** 2 / (2.0 * var))
     z = z_threshold(base.t)
     t0 = base.detection_bins[0]
-    parts, shadows, i = [], [], 0
-    flags = [bool(f) for f in p < base.t] + [False]
-    while i < len(p):
-        if not flags[i]:
-            i += 1
-            continue
-        s = i
-        while flags[i]:
-            i += 1
-        if i - s < base.c:
+    parts, shadows, s = [], [], 0
+    for flagged, group in itertools.groupby(p < base.t):      # runs of equal flags
+        i = s + len(list(group))
+        if not flagged or i - s < base.c:
+            s = i
             continue
         e = list(x[s:i] - mu[s:i])
         found, positive = split_run(e, list(x[s:i]), list(np.sqrt(var[s:i])), z)
         (parts if positive else shadows).extend((s + a, s + b, s + pk) for a, b, pk in found)
+        s = i
     to_m = det.params.bin_to_distance.distance_m
     segs = [(a + t0, b + t0, pk + t0, float(to_m(pk + t0))) for a, b, pk in (parts or shadows)]
     return p, sorted(segs, key=lambda seg: seg[3])
