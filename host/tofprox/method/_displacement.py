@@ -24,6 +24,11 @@ from functools import lru_cache
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 
+try:        # np.interp's compiled core, without its Python-level checks (~1 µs a call; same result)
+    from numpy._core.multiarray import interp as _interp
+except ImportError:                                          # numpy < 2
+    _interp = np.interp
+
 __all__ = ["DEFAULT_LEVELS", "quantile_functions", "DisplacementTable"]
 
 #: Quantile levels per profile (L): two per detection bin of the paper's 66-bin range, so a
@@ -124,7 +129,7 @@ class DisplacementTable:
         else:
             shift, fp, x = _stacking(n * k, self._L1, b)
             xp = (blended[:, kb + k:] + shift[::k]).ravel()       # row r: a further r k (b + 1)
-        C = np.interp(x, xp, fp).reshape(n, k, b + 1)
+        C = _interp(x, xp, fp).reshape(n, k, b + 1)
         out = np.subtract(C[:, :, 1:], C[:, :, :-1])
         out *= blended[:, kb:kb + k, None]
         out += blended[:, :kb].reshape(n, k, b)
