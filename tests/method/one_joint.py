@@ -21,3 +21,10 @@ def model_1d(render, grid: GridSpec, params: DetectionParams, seed: int, n_frame
     J = grid.nodes()
     hists = rng.poisson(render(J[:, 0])[:, None, :], (len(J), n_frames, 128))
     return ReferenceModel.from_arrays(J, hists, params=params, joint_indices=(5,))
+
+
+def assert_same_segments(a, b) -> None:
+    """Two tuples of Segments agree: bins exactly, distance and sub-bin position to 1e-9 (the
+    one-frame and batch paths round differently)."""
+    assert [s[:3] for s in a] == [s[:3] for s in b]
+    np.testing.assert_allclose([s[3:] for s in a], [s[3:] for s in b], rtol=0, atol=1e-9)

@@ -54,4 +54,4 @@ def test_planar_set_distance_step_reaches_10_mm():
     assert rep["centre_all"]["none"]["mae_m"] <= 0.010                # whole set
     assert rep["centre"]["parabolic"]["mae_m"] < rep["centre"]["none"]["mae_m"]
     assert rep["held_out"]["none"]["mae_m"] < 0.005                   # fitted map, other half
-    assert rep["cv"].mae_m < 0.005
+    assert rep["cv"]["none"].mae_m < 0.005

@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: MIT
-"""tofprox detector: features 2 (distance from the excess) and 3 (ambient), the selection API,
-and agreement with the paper's method when every feature is off.
+"""tofprox detector: features 2 (distance from the excess) and 3 (ambient), and agreement with
+the paper's method when every feature is off (the distance's sub-bin position, planar maps and
+the selection API: test_tofprox_distance.py).
 
 Truth by construction: frames are rendered from a robot return at a known bin plus objects at
 known bins (and a known ambient level), so the right answer is the rendered object's bin.
@@ -9,12 +10,10 @@ known bins (and a known ambient level), so the right answer is the rendered obje
 import numpy as np
 import pytest
 
-from tofprox.errors import ConfigError
-from tofprox.method import (FEATURES, PLANAR_MAP, DetectionParams, Detector, GridSpec,
-                            TofproxDetector, TofproxParams, ablation_variants, make_detector)
+from tofprox.method import DetectionParams, Detector, GridSpec, TofproxDetector, TofproxParams, make_detector
 from tofprox.method._excess import split_run, z_threshold
 
-from one_joint import BINS, model_1d, q6
+from one_joint import BINS, assert_same_segments, model_1d, q6
 
 GRID = GridSpec((5,), (0.0,), (0.2,), (9,))
 PARAMS = DetectionParams(calibrate=False)
@@ -122,35 +121,6 @@ def test_high_ambient_keeps_fpr_low_and_objects_detected(model):
         assert alone < fpr["paper"]
 
 
-def test_planar_map_reproduces_from_the_planar_set():
-    from tofprox.datasets.uw_json import PLANAR_SET, shared_external_dir
-    from tofprox.method import planar_distance_report
-
-    path = shared_external_dir() / PLANAR_SET
-    if not path.exists():
-        pytest.skip(f"the UW planar set is not at {path} (../shared/external beside the checkout)")
-    cv = planar_distance_report(path)["cv"]
-    assert cv.mapping.slope_m_per_bin == pytest.approx(PLANAR_MAP.slope_m_per_bin, rel=1e-7)
-    assert cv.mapping.intercept_m == pytest.approx(PLANAR_MAP.intercept_m, abs=1e-8)
-    assert cv.mae_m < 0.005 and abs(cv.bias_m) < 0.001              # held-out folds, not the fit
-
-
-def test_planar_map_switch_and_selection_api(model):
-    assert TofproxParams(planar_map=True).bin_to_distance == PLANAR_MAP
-    assert TofproxParams(planar_map=False).bin_to_distance == DetectionParams().bin_to_distance
-    assert isinstance(make_detector("paper", model, TofproxParams(base=PARAMS)), Detector)
-    assert isinstance(make_detector("tofprox", model, PARAMS), TofproxDetector)
-    with pytest.raises(ConfigError, match="unknown detector"):
-        make_detector("best", model, PARAMS)
-    variants = ablation_variants(PARAMS)
-    assert set(variants) == {"none", "all"} | {f"{f} only" for f in FEATURES}
-    assert variants["all"].features_on() == FEATURES and variants["none"].features_on() == ()
-    with pytest.raises(ConfigError):
-        TofproxParams.only("magic")
-    with pytest.raises(ConfigError):
-        TofproxParams(k_of_n=(3, 2))
-
-
 def test_single_frame_equals_batch_row(model):
     rng = np.random.default_rng(9)
     q = rng.uniform(0, GRID.stop[0], 50)
@@ -159,7 +129,7 @@ def test_single_frame_equals_batch_row(model):
     batch = det.detect(H, q6(q))
     for i in range(0, 50, 7):
         one = det.detect(H[i], q6(q)[i])
-        assert one.segments == batch.segments[i]
+        assert_same_segments(one.segments, batch.segments[i])
         p_l, _, inside = det.likelihood(H[i:i + 1], q6(q)[i:i + 1])
         assert inside.all()
         np.testing.assert_allclose(p_l[0], batch.p[i], rtol=1e-6, atol=1e-12)

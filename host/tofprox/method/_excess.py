@@ -10,7 +10,10 @@ An object adds photons, so its position is where the *excess* ``e = h - mu`` pea
 2. a positive part is cut again at a dip between two maxima when both maxima exceed the dip by
    more than the flagging threshold (``z_t`` standard deviations of that bin, the same ``t`` that
    flags the bins, so nothing new is tuned): two objects at different distances;
-3. each positive part is one :class:`~tofprox.method.Segment`, its peak the maximum of e.
+3. each positive part is one :class:`~tofprox.method.Segment`, its peak the maximum of e;
+4. with ``subbin_position`` on, the object's position inside the part is refined to a fraction
+   of a bin by :func:`subbin_position` (the vertex of a Gaussian through the maximum of e and its
+   two neighbours), and read through the planar map fitted with the same estimator.
 
 A run without any positive excess (only a shadow) keeps the paper's rule, the peak of h, but only
 in a frame without any positive part: there the shadow is explained by the frame's new returns
@@ -24,12 +27,43 @@ import math
 
 import numpy as np
 
-__all__ = ["z_threshold", "split_run"]
+__all__ = ["z_threshold", "split_run", "subbin_position"]
 
 
 def z_threshold(t: float) -> float:
     """Deviation in standard deviations at which ``exp(-z²/2) = t``: bins beyond it are flagged."""
     return math.sqrt(-2.0 * math.log(t))
+
+
+def subbin_position(e, k: int) -> float:
+    """Fractional bin of the return whose highest bin is ``e[k]``: the vertex of the Gaussian
+    through ``e[k-1], e[k], e[k+1]`` (a parabola through their logarithms).
+
+    A return is a pulse of a few bins' width, locally Gaussian around its maximum, so the
+    3-point Gaussian vertex locates its centre between bins (exact for a Gaussian of any width
+    and height). Where a neighbour is <= 0 (the logarithm is undefined, e.g. the shadow of the
+    robot's return beside the object's) the parabola through the values themselves is used; at
+    the ends of ``e`` the integer ``k``. The offset is clipped to +-0.5 bin: ``e[k]`` is a maximum.
+
+    Parameters
+    ----------
+    e : the excess h - mu (or h) over the detection bins of one frame, any units (a list or a
+        1-D array; indexing only).
+    k : index into ``e`` of the segment's highest bin.
+
+    Returns
+    -------
+    float: position in the index units of ``e`` (``k`` + offset), bins.
+    """
+    if k <= 0 or k >= len(e) - 1:
+        return float(k)
+    ym, y0, yp = float(e[k - 1]), float(e[k]), float(e[k + 1])
+    if ym > 0.0 and yp > 0.0 and y0 > 0.0:
+        ym, y0, yp = math.log(ym), math.log(y0), math.log(yp)
+    curv = ym - 2.0 * y0 + yp
+    if not curv < 0.0:                                    # flat top: no vertex to find
+        return float(k)
+    return k + min(0.5, max(-0.5, 0.5 * (ym - yp) / curv))
 
 
 def split_run(e: list[float], h: list[float], s: list[float], z: float) -> tuple[list[tuple[int, int, int]], bool]:

@@ -24,7 +24,7 @@ __all__ = ["BinDistanceMap", "DetectionParams", "N_BINS", "SUBBIN_METHODS"]
 N_BINS = 128
 
 #: Accepted values of :attr:`DetectionParams.subbin_peak`.
-SUBBIN_METHODS = ("none", "parabolic", "spline")
+SUBBIN_METHODS = ("none", "parabolic", "gaussian", "spline")
 
 
 @dataclass(frozen=True)
@@ -80,8 +80,9 @@ class DetectionParams:
     bin_to_distance:
         Bin index -> distance map.
     subbin_peak:
-        "none" (integer argmax, the paper), "parabolic" (3-point parabola through the peak)
-        or "spline" (maximum of a cubic spline through the peak's neighbourhood).
+        "none" (integer argmax, the paper), "parabolic" (3-point parabola through the peak),
+        "gaussian" (3-point Gaussian, i.e. a parabola through the logarithms) or "spline"
+        (maximum of a cubic spline through the peak's neighbourhood).
     preprocess:
         Ambient removal + L1 normalisation on/off ("no preprocessing" ablation). The
         reference model must have been built with the same setting.

@@ -3,7 +3,8 @@
 
 No robot is in view, so the reference model is not involved: ambient removal -> trim -> peak ->
 distance, with the paper's map, a sub-bin peak, and a map fitted on one half of the distances and
-tested on the other (interleaved halves, so both span the whole range).
+tested on the other (interleaved halves, so both span the whole range), and 5-fold cross-validated
+per peak estimator (the fits of tofprox's planar maps).
 """
 
 from __future__ import annotations
@@ -15,13 +16,15 @@ import numpy as np
 from tofprox.method._distance_fit import cross_validate_bin_distance, fit_bin_distance, peak_positions
 from tofprox.method._params import BinDistanceMap, DetectionParams
 
-__all__ = ["planar_distance_report", "CENTRE_ZONE", "EVAL_RANGE_M"]
+__all__ = ["planar_distance_report", "CENTRE_ZONE", "EVAL_RANGE_M", "PEAK_METHODS"]
 
 #: Zone index (0-based of 9; sensor channel 5) of the centre zone.
 CENTRE_ZONE = 4
 #: Evaluation range of the headline figures (m): below 5 cm the plane's peak lies in or before
 #: the trimmed-away bins and the centre zone has few counts (sensor-model.md §11).
 EVAL_RANGE_M = (0.05, 0.40)
+#: Peak estimators reported (``DetectionParams.subbin_peak`` values).
+PEAK_METHODS = ("none", "parabolic", "gaussian", "spline")
 
 
 def _mae_bias(pred: np.ndarray, truth: np.ndarray) -> tuple[float, float]:
@@ -42,9 +45,11 @@ def planar_distance_report(path: str | Path | None = None, params: DetectionPara
     Returns
     -------
     dict with, per case ("centre", "centre_all", "pooled"), ``n`` and per peak method
-    ("none", "parabolic", "spline") the paper-map ``mae_m``/``bias_m``; plus "held_out" (map fitted
-    on even-indexed distances, scored on odd ones, per peak method) and "cv" (5-fold report, integer
-    peaks) for the centre zone in the evaluation range.
+    (:data:`PEAK_METHODS`) the paper-map ``mae_m``/``bias_m``; plus "held_out" (map fitted on
+    even-indexed distances, scored on odd ones, per peak method) and "cv" (per peak method, the
+    5-fold :class:`~tofprox.method.DistanceFitReport`) for the centre zone in the evaluation
+    range. ``report["cv"]["none"]`` and ``report["cv"]["gaussian"]`` are the fits of
+    :data:`~tofprox.method.PLANAR_MAP` and :data:`~tofprox.method.PLANAR_MAP_GAUSSIAN`.
     """
     from tofprox.datasets.uw_json import PLANAR_SET, load_uw_json, shared_external_dir
 
@@ -54,7 +59,7 @@ def planar_distance_report(path: str | Path | None = None, params: DetectionPara
     paper = BinDistanceMap()
     lo, hi = eval_range_m
     in_range = (truth >= lo - 1e-9) & (truth <= hi + 1e-9)
-    methods = ("none", "parabolic", "spline")
+    methods = PEAK_METHODS
     report: dict = {"eval_range_m": eval_range_m, "n_frames": len(caps)}
 
     centre = caps.zones[:, CENTRE_ZONE]
@@ -85,7 +90,7 @@ def planar_distance_report(path: str | Path | None = None, params: DetectionPara
         fitted = fit_bin_distance(peaks[m][train], truth[train])
         mae, bias = _mae_bias(fitted.distance_m(peaks[m][test]), truth[test])
         report["held_out"][m] = {"mae_m": mae, "bias_m": bias, "map": fitted.to_dict()}
-    report["cv"] = cross_validate_bin_distance(peaks["none"][in_range], truth[in_range], k=5)
+    report["cv"] = {m: cross_validate_bin_distance(peaks[m][in_range], truth[in_range], k=5) for m in methods}
     return report
 
 
@@ -97,7 +102,7 @@ def format_planar_report(report: dict) -> str:
 
     def row(label, entry):
         parts = [f"{m}: MAE {entry[m]['mae_m'] * 1e3:5.2f} mm (bias {entry[m]['bias_m'] * 1e3:+6.2f})"
-                 for m in ("none", "parabolic", "spline")]
+                 for m in PEAK_METHODS]
         return f"  {label:<34} " + " | ".join(parts)
 
     lines.append(row(f"centre zone, n={report['centre']['n']}", report["centre"]))
@@ -105,8 +110,9 @@ def format_planar_report(report: dict) -> str:
     lines.append(row(f"9 zones pooled, n={report['pooled']['n']}", report["pooled"]))
     ho = report["held_out"]
     lines.append(row(f"fitted map, held-out half n={ho['n_test']}", ho))
-    for m in ("none", "parabolic", "spline"):
+    for m in PEAK_METHODS:
         mp = ho[m]["map"]
         lines.append(f"    fitted ({m}): {mp['slope_m_per_bin']:.6f} m/bin, {mp['intercept_m']:+.5f} m")
-    lines.append(f"  centre zone, integer peak, {report['cv']}")
+    for m in PEAK_METHODS:
+        lines.append(f"  centre zone, peak {m}: {report['cv'][m]}")
     return "\n".join(lines)

@@ -23,7 +23,7 @@ import numpy as np
 from tofprox.method._calibration import Calibration
 from tofprox.method._detect import _run_argmax, check_setup
 from tofprox.method._expected import ExpectedTable
-from tofprox.method._excess import runs_of, split_run, z_threshold
+from tofprox.method._excess import runs_of, split_run, subbin_position, z_threshold
 from tofprox.method._interpolate import blend_into
 from tofprox.method._model import ReferenceModel
 from tofprox.method._params import N_BINS
@@ -78,6 +78,7 @@ class TofproxDetector:
         self.variance_floor = base.variance_floor_counts2 / (scale * scale)
         self._z = z_threshold(base.t)
         self._to_m = params.bin_to_distance.distance_m
+        self._peak_method = params.peak_method
         self._calib_w = None if self.calibration is None else self.calibration.h_calib[self._window]
 
         grid_count = (model.grid.count if model.grid is not None and self._interp.method != "delaunay"
@@ -225,7 +226,7 @@ class TofproxDetector:
         flags = (p < base.t).tobytes()
         if self._min_run not in flags:
             return _new_detection(None, (), p, self._first, False)
-        if base.subbin_peak != "none":                     # rare setting: the batch's step
+        if self._peak_method not in ("none", "gaussian"):   # rare setting: the batch's step
             rows, starts, ends = runs_of((p < base.t)[None], base.c)
             batch = self._segments(x[None], t[None], d[None], var[None], p[None], np.ones(1, dtype=bool),
                                    rows, starts, ends)
@@ -255,8 +256,12 @@ class TofproxDetector:
                 parts.append((start, end - 1, start + max(range(end - start), key=h.__getitem__)))
             start = find(min_run, end + 1)
         to_m = self._to_m
-        segs = [Segment(a + first, e + first, pk + first, float(to_m(pk + first)), float(pk + first))
-                for a, e, pk in (parts or shadows)]
+        # The position is refined on what located the peak: the excess, or h for a shadow.
+        src = None if self._peak_method != "gaussian" else (dl if excess and parts else tl)
+        segs = []
+        for a, e, pk in (parts or shadows):
+            pos = (subbin_position(src, pk) if src is not None else pk) + first
+            segs.append(Segment(a + first, e + first, pk + first, float(to_m(pos)), float(pos)))
         segs.sort(key=_distance_of)
         return tuple(segs)
 
@@ -302,6 +307,7 @@ class TofproxDetector:
                 seg_first.append(s0 + a)
                 seg_last.append(s0 + e)
                 seg_peak.append(s0 + pk)
+        n_positive = len(seg_rows)                 # the parts after these are shadows (peak of h)
         for r, parts in shadows.items():
             if r not in with_object:
                 for a, e, pk in parts:
@@ -311,12 +317,14 @@ class TofproxDetector:
                     seg_peak.append(pk)
         rows_a = np.array(seg_rows, dtype=np.intp)
         peak_cols = np.array(seg_peak, dtype=np.intp)
-        method = self.params.base.subbin_peak
+        method = self._peak_method
         if method == "none" or not len(rows_a):
             pos = peak_cols.astype(np.float64)
         else:
             # Sub-bin refinement of the peak of what located it: the excess or h.
             pos = subbin_peaks(peak_src, rows_a, peak_cols, method)
+            if n_positive < len(rows_a):
+                pos[n_positive:] = subbin_peaks(T, rows_a[n_positive:], peak_cols[n_positive:], method)
         pos = pos + first
         dist = np.asarray(self._to_m(pos), dtype=np.float64)
         order = np.lexsort((dist, rows_a))

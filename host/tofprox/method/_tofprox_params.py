@@ -9,12 +9,18 @@ Every feature is a principled default, not a value tuned on a simulator:
   to the variance between nodes (0 at the nodes).
 * ``excess_peak`` - distance from the peak of the excess h - mu, runs split where the excess
   changes sign or dips significantly between two maxima (:mod:`._excess`).
+* ``subbin_position`` - the object's position inside its segment to a fraction of a bin: the
+  vertex of the Gaussian through the segment's highest bin and its two neighbours
+  (:func:`~tofprox.method._excess.subbin_position`; of the excess with ``excess_peak``, else of h).
+  It replaces ``base.subbin_peak`` in tofprox's detector. The integer peak alone costs about a
+  quarter of a bin (3.5 mm) of MAE.
 * ``ambient_variance`` - the Poisson variance of the frame's measured ambient (DC) level, beyond
   the reference sweep's, added to the variance.
 * ``ambient_normalisation`` - the expected mean scaled down by the share of the frame's L1 norm
   that the extra ambient's shot noise adds (a brighter ambient makes every return look weaker
   after L1 normalisation).
-* ``planar_map`` - the bin->distance map fitted on the real planar set (:data:`PLANAR_MAP`)
+* ``planar_map`` - the bin->distance map fitted on the real planar set with the same position
+  estimator (:data:`PLANAR_MAP_GAUSSIAN` with ``subbin_position``, else :data:`PLANAR_MAP`)
   instead of the paper's.
 * ``k_of_n`` - temporal filter for streams (:class:`~tofprox.method.KOfN`): a detection needs k
   detecting frames among the last n. Per-frame results (``detect``) are never filtered.
@@ -27,7 +33,7 @@ from dataclasses import dataclass, field, replace
 from tofprox.errors import ConfigError
 from tofprox.method._params import BinDistanceMap, DetectionParams
 
-__all__ = ["TofproxParams", "FEATURES", "PLANAR_MAP", "ablation_variants"]
+__all__ = ["TofproxParams", "FEATURES", "PLANAR_MAP", "PLANAR_MAP_GAUSSIAN", "ablation_variants"]
 
 #: The bin->distance map fitted on the UW planar set (ProximityPlanarRecovery, centre zone,
 #: 141 frames at 0.05-0.40 m, integer peak of the preprocessed, trimmed histogram): 5-fold
@@ -35,9 +41,14 @@ __all__ = ["TofproxParams", "FEATURES", "PLANAR_MAP", "ablation_variants"]
 #: Reproduced from the data by tests/method/test_tofprox_distance.py (skipped without the data).
 PLANAR_MAP = BinDistanceMap(slope_m_per_bin=0.013831553, intercept_m=-0.171798814)
 
+#: The same fit with the 3-point Gaussian sub-bin peak (``subbin_peak="gaussian"``, the estimator
+#: of ``subbin_position``): 5-fold cross-validated MAE 1.14 mm, bias +0.00 mm (the paper's map
+#: with that peak: MAE 7.96 mm, bias -7.96 mm). Reproduced by tests/method/test_tofprox_distance.py.
+PLANAR_MAP_GAUSSIAN = BinDistanceMap(slope_m_per_bin=0.013842449, intercept_m=-0.173747626)
+
 #: The per-frame feature switches, in ablation order.
-FEATURES = ("displacement", "interpolation_variance", "excess_peak", "ambient_variance",
-            "ambient_normalisation", "planar_map")
+FEATURES = ("displacement", "interpolation_variance", "excess_peak", "subbin_position",
+            "ambient_variance", "ambient_normalisation", "planar_map")
 
 
 @dataclass(frozen=True)
@@ -48,8 +59,8 @@ class TofproxParams:
     ----------
     base : the paper's knobs (t, c, window, trim, KDE bandwidth, calibration, ...). Its
         ``bin_to_distance`` is used unless ``planar_map`` is on.
-    displacement, interpolation_variance, excess_peak, ambient_variance, ambient_normalisation,
-    planar_map :
+    displacement, interpolation_variance, excess_peak, subbin_position, ambient_variance,
+    ambient_normalisation, planar_map :
         feature switches (module docstring).
     levels : quantile levels of the displacement interpolation (per node profile).
     k_of_n : ``(k, n)`` of the stream filter; ``(1, 1)`` = no filtering.
@@ -59,6 +70,7 @@ class TofproxParams:
     displacement: bool = True
     interpolation_variance: bool = True
     excess_peak: bool = True
+    subbin_position: bool = True
     ambient_variance: bool = True
     ambient_normalisation: bool = True
     planar_map: bool = True
@@ -83,8 +95,16 @@ class TofproxParams:
 
     @property
     def bin_to_distance(self) -> BinDistanceMap:
-        """The bin->distance map in use."""
-        return PLANAR_MAP if self.planar_map else self.base.bin_to_distance
+        """The bin->distance map in use: with ``planar_map``, the one fitted with the position
+        estimator in use (a map belongs to the estimator it was fitted with)."""
+        if not self.planar_map:
+            return self.base.bin_to_distance
+        return PLANAR_MAP_GAUSSIAN if self.subbin_position else PLANAR_MAP
+
+    @property
+    def peak_method(self) -> str:
+        """The position estimator inside a segment (a ``DetectionParams.subbin_peak`` value)."""
+        return "gaussian" if self.subbin_position else self.base.subbin_peak
 
     @classmethod
     def none(cls, base: DetectionParams | None = None) -> TofproxParams:
