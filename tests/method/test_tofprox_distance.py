@@ -16,7 +16,8 @@ from tofprox.errors import ConfigError
 from tofprox.method import (FEATURES, PLANAR_MAP, PLANAR_MAP_GAUSSIAN, BinDistanceMap, DetectionParams,
                             Detector, GridSpec, TofproxDetector, TofproxParams, ablation_variants,
                             make_detector, peak_positions)
-from tofprox.method._excess import subbin_position
+from tofprox.method._excess import gaussian_offset, subbin_position
+from tofprox.method._peaks import gaussian_offsets
 
 from one_joint import BINS, assert_same_segments, model_1d, q6
 
@@ -75,6 +76,18 @@ def test_subbin_position_edges_and_fallbacks():
     # (-1, 2, 1) has its vertex a quarter bin to the right; never beyond half a bin.
     assert subbin_position([-1.0, 2.0, 1.0], 1) == pytest.approx(1.25)
     assert subbin_position([-9.0, 1.0, 1.0], 1) <= 1.5
+
+
+def test_batch_and_scalar_gaussian_offsets_agree():
+    rng = np.random.default_rng(2)
+    y = rng.normal(0.5, 1.0, (5000, 3))
+    y[::7, 1] = y[::7, 0]                                              # flat tops
+    y[::11, 0] = 0.0                                                   # a zero neighbour
+    y[::13] = np.abs(y[::13]) + 1e-3                                   # all positive
+    batch = gaussian_offsets(y[:, 0], y[:, 1], y[:, 2])
+    scalar = [gaussian_offset(*row) for row in y.tolist()]
+    np.testing.assert_allclose(batch, scalar, rtol=0, atol=1e-12)
+    assert np.abs(batch).max() <= 0.5
 
 
 # ---------------------------------------------------------------- in the detector

@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-__all__ = ["z_threshold", "split_run", "subbin_position"]
+__all__ = ["z_threshold", "split_run", "subbin_position", "gaussian_offset"]
 
 
 def z_threshold(t: float) -> float:
@@ -57,13 +57,18 @@ def subbin_position(e, k: int) -> float:
     """
     if k <= 0 or k >= len(e) - 1:
         return float(k)
-    ym, y0, yp = float(e[k - 1]), float(e[k]), float(e[k + 1])
+    return k + gaussian_offset(float(e[k - 1]), float(e[k]), float(e[k + 1]))
+
+
+def gaussian_offset(ym: float, y0: float, yp: float) -> float:
+    """Offset in bins (within +-0.5) of the vertex of the Gaussian through three consecutive
+    samples with ``y0`` the highest (:func:`subbin_position`, which handles the ends)."""
     if ym > 0.0 and yp > 0.0 and y0 > 0.0:
         ym, y0, yp = math.log(ym), math.log(y0), math.log(yp)
     curv = ym - 2.0 * y0 + yp
     if not curv < 0.0:                                    # flat top: no vertex to find
-        return float(k)
-    return k + min(0.5, max(-0.5, 0.5 * (ym - yp) / curv))
+        return 0.0
+    return min(0.5, max(-0.5, 0.5 * (ym - yp) / curv))
 
 
 def split_run(e: list[float], h: list[float], s: list[float], z: float) -> tuple[list[tuple[int, int, int]], bool]:

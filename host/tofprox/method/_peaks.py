@@ -6,9 +6,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from tofprox.method._excess import subbin_position
 
-__all__ = ["subbin_peaks", "SPLINE_HALF_WIDTH"]
+__all__ = ["subbin_peaks", "gaussian_offsets", "SPLINE_HALF_WIDTH"]
 
 #: Bins on each side of the peak that the cubic spline passes through.
 SPLINE_HALF_WIDTH = 3
@@ -42,8 +41,10 @@ def subbin_peaks(X: np.ndarray, rows: np.ndarray, cols: np.ndarray, method: str)
         pos[ok] = c + np.clip(off, -0.5, 0.5)
         return pos
     if method == "gaussian":
-        return np.array([subbin_position(X[r], c) for r, c in zip(rows.tolist(), cols.tolist())],
-                        dtype=np.float64)
+        ok = (cols > 0) & (cols < X.shape[1] - 1)
+        r, c = rows[ok], cols[ok]
+        pos[ok] += gaussian_offsets(X[r, c - 1], X[r, c], X[r, c + 1])
+        return pos
     if method == "spline":
         for k, (r, c) in enumerate(zip(rows.tolist(), cols.tolist())):
             lo, hi = max(0, c - SPLINE_HALF_WIDTH), min(w - 1, c + SPLINE_HALF_WIDTH)
@@ -57,3 +58,18 @@ def subbin_peaks(X: np.ndarray, rows: np.ndarray, cols: np.ndarray, method: str)
             pos[k] = max(cands, key=lambda t: float(spline(t)))
         return pos
     raise ValueError(f"unknown sub-bin method {method!r}; use none, parabolic, gaussian or spline")
+
+
+def gaussian_offsets(ym: np.ndarray, y0: np.ndarray, yp: np.ndarray) -> np.ndarray:
+    """:func:`~tofprox.method._excess.gaussian_offset` of (K,) arrays at once (the batch's form;
+    tests/method/test_tofprox_distance.py checks they agree): the vertex offset in bins, within
+    +-0.5, of the Gaussian through three samples (the parabola through the values where one is
+    <= 0; 0 for a flat top)."""
+    logs = (ym > 0) & (y0 > 0) & (yp > 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a = np.where(logs, np.log(np.where(logs, ym, 1.0)), ym)
+        b = np.where(logs, np.log(np.where(logs, y0, 1.0)), y0)
+        c = np.where(logs, np.log(np.where(logs, yp, 1.0)), yp)
+    curv = a - 2.0 * b + c
+    safe = curv < 0
+    return np.where(safe, np.clip(0.5 * (a - c) / np.where(safe, curv, -1.0), -0.5, 0.5), 0.0)
