@@ -5,7 +5,9 @@ Per frame: calibration offset -> KDE ambient removal + L1 normalisation (as the 
 expected mean and variance at q (displacement interpolation, plus the leave-one-out
 interpolation error and the frame's extra ambient shot noise in the variance) -> per-bin
 likelihood ``p = exp(-(h - mu)² / (2 var))`` -> runs of >= c bins with ``p < t`` -> object
-positions from the peak of the excess (split runs) -> distance (planar-fitted or paper map).
+positions from the peak of the excess (split runs), refined between bins (3-point Gaussian,
+:func:`~tofprox.method._excess.subbin_position`) -> distance (planar map fitted with the same
+estimator, or the paper map).
 
 With every feature off it computes the paper's method (same flags and distances as
 :class:`~tofprox.method.Detector` up to floating-point rounding; tests/method/test_tofprox_detect.py).
