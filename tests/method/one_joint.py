@@ -15,6 +15,12 @@ def q6(values) -> np.ndarray:
     return q
 
 
+def render_robot(q6v: np.ndarray, dc: float = 100.0) -> np.ndarray:
+    """(N, 128) mean counts: ambient dc, a robot return at bin 40 + 1 bin per 0.2 rad of q6."""
+    peak = 40.0 + q6v / 0.2
+    return dc + 3e4 * np.exp(-0.5 * ((BINS[None] - peak[:, None]) / 1.2) ** 2)
+
+
 def model_1d(render, grid: GridSpec, params: DetectionParams, seed: int, n_frames: int = 40) -> ReferenceModel:
     """A model over q6 from Poisson frames of ``render(q6 (N,)) -> (N, 128)`` mean counts."""
     rng = np.random.default_rng(seed)

@@ -14,6 +14,7 @@ from tofprox.method import DetectionParams, Detector, GridSpec, TofproxDetector,
 from tofprox.method._excess import split_run, z_threshold
 
 from one_joint import BINS, assert_same_segments, model_1d, q6
+from one_joint import render_robot as render
 
 GRID = GridSpec((5,), (0.0,), (0.2,), (9,))
 PARAMS = DetectionParams(calibrate=False)
@@ -22,11 +23,6 @@ PARAMS = DetectionParams(calibrate=False)
 def pulse(centre, height):
     return height * np.exp(-0.5 * ((BINS - centre) / 1.2) ** 2)
 
-
-def render(q6: np.ndarray, dc: float = 100.0) -> np.ndarray:
-    """(N, 128) counts: ambient dc, a robot return at bin 40 + 1 bin per grid step."""
-    peak = 40.0 + q6 / 0.2
-    return dc + 3e4 * np.exp(-0.5 * ((BINS[None] - peak[:, None]) / 1.2) ** 2)
 
 
 @pytest.fixture(scope="module")

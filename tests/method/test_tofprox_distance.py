@@ -20,6 +20,7 @@ from tofprox.method._excess import gaussian_offset, subbin_position
 from tofprox.method._peaks import gaussian_offsets
 
 from one_joint import BINS, assert_same_segments, model_1d, q6
+from one_joint import render_robot as render
 
 GRID = GridSpec((5,), (0.0,), (0.2,), (9,))
 PARAMS = DetectionParams(calibrate=False)
@@ -97,11 +98,6 @@ def bin_pulse(centre, height):
     """A tailed return (ex-Gaussian σ 1.2 bin, τ 1 bin) whose highest point is near ``centre``."""
     return height * exponnorm.pdf(BINS - centre, 1.0 / 1.2, scale=1.2) / 0.25
 
-
-def render(q6v: np.ndarray, dc: float = 100.0) -> np.ndarray:
-    """(N, 128) counts: ambient dc, a robot return at bin 40 + 1 bin per grid step."""
-    peak = 40.0 + q6v / 0.2
-    return dc + 3e4 * np.exp(-0.5 * ((BINS[None] - peak[:, None]) / 1.2) ** 2)
 
 
 @pytest.fixture(scope="module")
