@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from tofprox.method import Calibration, DetectionParams, TofproxDetector, TofproxParams
-from tofprox.method._excess import split_run, z_threshold
+from tofprox.method._excess import split_run, subbin_position, z_threshold
 
 
 def _frames(rng, grid, robot_mean, n):
@@ -52,7 +52,10 @@ def _reference(det, h, q):
         (parts if positive else shadows).extend((s + a, s + b, s + pk) for a, b, pk in found)
         s = i
     to_m = det.params.bin_to_distance.distance_m
-    segs = [(a + t0, b + t0, pk + t0, float(to_m(pk + t0))) for a, b, pk in (parts or shadows)]
+    # The sub-bin step reads the excess around a positive part's peak, h around a shadow's.
+    src = x - mu if parts else x
+    segs = [(a + t0, b + t0, pk + t0, float(to_m(subbin_position(src, pk) + t0)))
+            for a, b, pk in (parts or shadows)]
     return p, sorted(segs, key=lambda seg: seg[3])
 
 
@@ -78,8 +81,12 @@ def test_single_frame_and_batch_follow_the_plain_reference(small_model, robot_me
             with np.errstate(divide="ignore"):                # p = 0: both exponents inf
                 np.testing.assert_allclose(-np.log(got.p), -np.log(p), rtol=rtol, atol=1e-6)
             assert [s[:3] for s in got.segments] == [s[:3] for s in segs]
-            np.testing.assert_allclose([s.distance_m for s in got.segments], [s[3] for s in segs], rtol=1e-12)
-        assert one.segments == batch[i].segments
+            np.testing.assert_allclose([s.distance_m for s in got.segments], [s[3] for s in segs],
+                                       rtol=0, atol=1e-7)    # metres; sub-bin rounding only
+        # Same segments; the sub-bin positions round differently in the two paths (< 1e-6 bin, m).
+        assert [s[:3] for s in one.segments] == [s[:3] for s in batch[i].segments]
+        np.testing.assert_allclose([s[3:] for s in one.segments], [s[3:] for s in batch[i].segments], atol=1e-6,
+                                   rtol=0)
         n_out += want is None
         n_det += bool(one.segments)
         n_multi += len(one.segments) >= 2
