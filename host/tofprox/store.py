@@ -2,12 +2,15 @@
 """CaptureStore: the crash-safe, resumable SQLite file a reference sweep writes.
 
 One file holds one sweep: its metadata (grid, sensor id, boot counter, versions, frames per
-pose) and, per pose, the commanded and measured joint angles and every frame captured there.
+pose, the channels recorded) and, per pose, the commanded and measured joint angles and every
+histogram captured there: ``n_frames`` measurements × the recorded channels (``meta["channels"]``,
+e.g. the nine zones 1..9; ``meta["channel"]`` is the detection channel a plain
+``build-model`` uses).
 Each pose is written in ONE transaction, so a kill -9, a USB unplug or a robot protective stop
 loses at most the pose in progress; a pose is either fully present or absent. The database runs
 in WAL mode with ``synchronous=FULL``, so a committed pose also survives an OS crash.
 
-Layout (``schema_version`` 2)::
+Layout (``schema_version`` 3)::
 
     meta(key TEXT PRIMARY KEY, value TEXT)            -- JSON values
     poses(pose_index INTEGER PRIMARY KEY, q_target TEXT, q_actual TEXT,
@@ -15,15 +18,20 @@ Layout (``schema_version`` 2)::
     frames(pose_index, frame_index, channel, sequence, t_start_us, t_end_us,
            host_time_s, boot_counter, counts BLOB,   -- 128 x uint32 little endian
            crc32,                                    -- zlib.crc32 of the row (store_integrity.frame_crc)
-           PRIMARY KEY (pose_index, frame_index))
+           PRIMARY KEY (pose_index, channel, frame_index))
+
+``frame_index`` counts the measurements of a pose (0..n_frames-1); the histograms of one
+measurement share it across channels.
 
 Every frame carries a CRC-32 of its whole row, so a flipped bit anywhere in it (SQLite's own
 ``integrity_check`` sees only its page structure) is found when the store is read:
 :meth:`CaptureStore.records` (used by ``build-model``) and :meth:`CaptureStore.verify` (used by
 ``sweep --resume``, which removes and re-captures damaged poses) refuse a pose whose frames
 fail their checksum, hold a count the 24-bit sensor cannot produce (≥ 2**24), or are fewer than
-the sweep takes. A schema-1 store (no checksums) is still read with the other checks, and is
-migrated to schema 2 when opened for writing (checksums from then on).
+the sweep takes, for every recorded channel. Older stores are still read: schema 1 (no
+checksums) with the other checks, schema 1 and 2 (one channel per pose, keyed by pose and
+frame) as single-channel stores. Opened for writing they are migrated to schema 3 (checksums
+added, frames re-keyed by channel), so ``sweep --resume`` continues them.
 
 Histograms are stored as full 128-bin uint32 vectors (zeros where the device did not transfer
 a bin), which is what :meth:`CaptureStore.poses` yields.
@@ -41,15 +49,16 @@ import numpy as np
 
 from tofprox.errors import ConfigError
 from tofprox.interfaces import N_BINS, ChannelHistogram
+from tofprox.store_channels import by_channel, check_channels, resolve_channel
 from tofprox.store_integrity import (MAX_COUNT, StoreProblem, frame_crc, migrate_1_to_2,
-                                     pose_problem, rollback)
+                                     migrate_2_to_3, pose_problem, rollback)
 
 __all__ = ["CaptureStore", "PoseRecord", "StoreProblem", "STORE_SCHEMA_VERSION", "MAX_COUNT"]
 
 #: Version of the on-disk layout; bumped on any incompatible change.
-STORE_SCHEMA_VERSION = 2
+STORE_SCHEMA_VERSION = 3
 #: Older layouts this version still reads (and migrates when opened for writing).
-_READABLE_SCHEMAS = (1, 2)
+_READABLE_SCHEMAS = (1, 2, 3)
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -72,7 +81,7 @@ CREATE TABLE IF NOT EXISTS frames (
     boot_counter INTEGER NOT NULL,
     counts BLOB NOT NULL,
     crc32 INTEGER,
-    PRIMARY KEY (pose_index, frame_index)
+    PRIMARY KEY (pose_index, channel, frame_index)
 );
 """
 
@@ -95,7 +104,8 @@ class PoseRecord:
     boot_counter:
         Device boot counter while this pose was captured.
     hists:
-        ``(n_frames, 128)`` uint32 histograms of the detection channel.
+        ``(n_frames, 128)`` uint32 histograms of one channel (the one asked for; by default the
+        detection channel).
     t_start_us, t_end_us:
         ``(n_frames,)`` int64 device capture windows, µs.
     """
@@ -107,6 +117,7 @@ class PoseRecord:
     hists: np.ndarray
     t_start_us: np.ndarray
     t_end_us: np.ndarray
+    channel: int | None = None
 
 
 def _frame_counts128(frame: ChannelHistogram) -> bytes:
@@ -170,7 +181,7 @@ class CaptureStore:
                 "use the tofprox version that wrote it")
         self._checksums = version >= 2
         if version < STORE_SCHEMA_VERSION and not readonly:
-            self._migrate()
+            self._migrate(version)
 
     def _connect(self, readonly: bool, immutable: bool = False) -> list:
         mode = "ro" if readonly else "rw"
@@ -189,11 +200,14 @@ class CaptureStore:
         return ConfigError(f"{self.path} is not a tofprox capture store ({exc})",
                            "pass the .sqlite file written by 'tofprox sweep'")
 
-    def _migrate(self) -> None:
-        """Schema 1 → 2 (see :func:`tofprox.store_integrity.migrate_1_to_2`)."""
-        migrate_1_to_2(self._db, STORE_SCHEMA_VERSION)
-        self._meta["schema_version"] = STORE_SCHEMA_VERSION
-        self._meta["migrated_from"] = 1
+    def _migrate(self, version: int) -> None:
+        """Schema 1 → 2 → 3 (:func:`~tofprox.store_integrity.migrate_1_to_2`, then
+        :func:`~tofprox.store_integrity.migrate_2_to_3`); ``migrated_from`` keeps the oldest."""
+        if version < 2:
+            migrate_1_to_2(self._db, 2)
+        migrate_2_to_3(self._db, STORE_SCHEMA_VERSION, version)
+        self._meta = {k: json.loads(v) for k, v in
+                      self._db.execute("SELECT key, value FROM meta").fetchall()}
         self._checksums = True
 
     @classmethod
@@ -207,6 +221,8 @@ class CaptureStore:
         missing = [k for k in _REQUIRED_META if k not in meta]
         if missing:
             raise ConfigError(f"capture store metadata lacks {missing}")
+        if "channels" in meta:
+            check_channels(meta["channels"], meta.get("channel"))
         if path.exists():
             raise ConfigError(f"{path} already exists",
                               "pass --resume to continue that sweep, or choose another output")
@@ -236,6 +252,34 @@ class CaptureStore:
         """The sweep metadata (a copy): grid, sensor_id, boot_counter, versions, n_frames, ..."""
         return json.loads(json.dumps(self._meta))
 
+    @property
+    def channels(self) -> tuple[int, ...]:
+        """The channels recorded at every pose (0 = reference, 1..9 = zones), ascending.
+
+        ``meta["channels"]``; a store without it (written before multi-channel sweeps) holds one
+        channel: ``meta["channel"]``, else the one its frames carry (``()`` while empty).
+        """
+        if "channels" in self._meta:
+            return tuple(sorted(int(c) for c in self._meta["channels"]))
+        if "channel" in self._meta:
+            return (int(self._meta["channel"]),)
+        return tuple(r[0] for r in self._db.execute(
+            "SELECT DISTINCT channel FROM frames ORDER BY channel LIMIT 2"))
+
+    @property
+    def detection_channel(self) -> int | None:
+        """The sweep's detection channel (``meta["channel"]``, else its only channel)."""
+        if "channel" in self._meta:
+            return int(self._meta["channel"])
+        chans = self.channels
+        return chans[0] if chans else None
+
+    def _channel(self, channel: int | None) -> int | None:
+        """``channel`` (default: the detection channel), refused when it was not recorded."""
+        if channel is None:
+            return self.detection_channel
+        return resolve_channel(self.path, int(channel), self.channels)
+
     def __len__(self) -> int:
         return self._db.execute("SELECT COUNT(*) FROM poses").fetchone()[0]
 
@@ -250,22 +294,52 @@ class CaptureStore:
             "ORDER BY MIN(t_host)").fetchall()
         return [r[0] for r in rows]
 
-    def _pose_frames(self, pose_index: int, n_expected: int) -> tuple[list, str | None]:
-        """The frame rows of one pose and the first reason they cannot be trusted (or None)."""
+    @property
+    def _per_channel(self) -> bool:
+        """Frames are selected by channel (``meta["channels"]``); an older store: all its frames."""
+        return "channels" in self._meta
+
+    def _pose_frames(self, pose_index: int, n_expected: int,
+                     channel: int | None = None) -> tuple[list, str | None]:
+        """The frame rows of one pose (of ``channel``, default the detection channel) and the
+        first reason they cannot be trusted (or None)."""
+        channel = self.detection_channel if channel is None else channel
+        where, args = "pose_index = ?", (pose_index,)
+        if self._per_channel:
+            where, args = "pose_index = ? AND channel = ?", (pose_index, channel)
         rows = self._db.execute(
             "SELECT pose_index, frame_index, channel, sequence, t_start_us, t_end_us, "
             f"host_time_s, boot_counter, counts, {'crc32' if self._checksums else 'NULL'} "
-            "FROM frames WHERE pose_index = ? "
-            "ORDER BY frame_index", (pose_index,)).fetchall()
-        return rows, pose_problem(rows, n_expected, self._checksums)
+            f"FROM frames WHERE {where} ORDER BY frame_index", args).fetchall()
+        reason = pose_problem(rows, n_expected, self._checksums)
+        if reason is not None and self._per_channel and len(self.channels) > 1:
+            reason = f"channel {channel}: {reason}"
+        return rows, reason
+
+    def _pose_problem(self, pose_index: int, n: int) -> str | None:
+        """The first reason any recorded channel of a pose cannot be trusted (or None)."""
+        if self._per_channel:
+            extra = self._db.execute(
+                "SELECT DISTINCT channel FROM frames WHERE pose_index = ? AND channel NOT IN "
+                f"({','.join('?' * len(self.channels))})",
+                (pose_index, *self.channels)).fetchall()
+            if extra:
+                return (f"holds frames of channel {extra[0][0]}, which the sweep does not "
+                        "record")
+        for channel in (self.channels if self._per_channel else (None,)):
+            _, reason = self._pose_frames(pose_index, n, channel)
+            if reason is not None:
+                return reason
+        return None
 
     def verify(self) -> list[StoreProblem]:
-        """Every pose whose data cannot be trusted, and frames stored without their pose."""
+        """Every pose whose data cannot be trusted (any recorded channel), and frames stored
+        without their pose."""
         n = int(self._meta["n_frames"])
         problems = []
         for (pose_index, n_pose) in self._db.execute(
                 "SELECT pose_index, n_frames FROM poses ORDER BY pose_index").fetchall():
-            _, reason = self._pose_frames(pose_index, n)
+            reason = self._pose_problem(pose_index, n)
             if reason is None and n_pose != n:
                 reason = f"records {n_pose} frames, the sweep takes {n}"
             if reason is not None:
@@ -301,18 +375,21 @@ class CaptureStore:
         db.execute("COMMIT")
         return problems
 
-    def records(self) -> Iterator[PoseRecord]:
-        """Every stored pose with all its data, in pose-index order.
+    def records(self, channel: int | None = None) -> Iterator[PoseRecord]:
+        """Every stored pose with its data of ``channel`` (default: the detection channel), in
+        pose-index order.
 
-        Raises :class:`ConfigError` naming the first pose whose frames are missing, fail their
-        checksum, or hold counts ≥ 2**24 (see :meth:`verify`).
+        Raises :class:`ConfigError` when ``channel`` was not recorded (naming those that were),
+        or naming the first pose whose frames of it are missing, fail their checksum, or hold
+        counts ≥ 2**24 (see :meth:`verify`).
         """
+        channel = self._channel(channel)
         n = int(self._meta["n_frames"])
         poses = self._db.execute(
             "SELECT pose_index, q_target, q_actual, boot_counter FROM poses ORDER BY pose_index"
         ).fetchall()
         for pose_index, q_target, q_actual, boot in poses:
-            frame_rows, reason = self._pose_frames(pose_index, n)
+            frame_rows, reason = self._pose_frames(pose_index, n, channel)
             if reason is not None:
                 raise ConfigError(f"{self.path}: pose {pose_index} {reason}",
                                   "run the same 'tofprox sweep ... --resume': it removes "
@@ -327,6 +404,7 @@ class CaptureStore:
                 hists=hists.reshape(len(rows), N_BINS).astype(np.uint32),
                 t_start_us=np.array([r[1] for r in rows], dtype=np.int64),
                 t_end_us=np.array([r[2] for r in rows], dtype=np.int64),
+                channel=channel,
             )
 
     def _joint_angles(self, pose_index: int, column: str, text: str) -> np.ndarray:
@@ -343,13 +421,14 @@ class CaptureStore:
                               "damaged poses and captures them again")
         return q
 
-    def poses(self) -> Iterator[tuple[int, np.ndarray, np.ndarray]]:
+    def poses(self, channel: int | None = None) -> Iterator[tuple[int, np.ndarray, np.ndarray]]:
         """``(pose_index, q, hists)`` per stored pose, in pose-index order.
 
         ``q`` is the commanded grid node, shape ``(6,)``, rad (the measured angles are in
-        :meth:`records`); ``hists`` is ``(n_frames, 128)`` uint32.
+        :meth:`records`); ``hists`` is ``(n_frames, 128)`` uint32 of ``channel`` (default: the
+        detection channel).
         """
-        for rec in self.records():
+        for rec in self.records(channel):
             yield rec.pose_index, rec.q_target, rec.hists
 
     # -- writing -------------------------------------------------------------------------------
@@ -357,24 +436,27 @@ class CaptureStore:
                  frames: Sequence[ChannelHistogram], t_host: float) -> None:
         """Store one pose and all its frames atomically.
 
+        ``frames``: the pose's histograms in capture order, ``meta["n_frames"]`` of every
+        recorded channel (:attr:`channels`); a store of one channel takes them as before.
         Raises :class:`ConfigError` if the pose is already stored (no duplicates) or if the
-        frame count differs from ``meta["n_frames"]``.
+        frames per channel differ from ``meta["n_frames"]``.
         """
         if self._readonly:
             raise ConfigError(f"{self.path} was opened read-only")
         n = int(self._meta["n_frames"])
-        if len(frames) != n:
-            raise ConfigError(f"pose {pose_index}: {len(frames)} frames, the sweep takes {n}")
+        groups = by_channel(pose_index, frames, n,
+                            self.channels if self._per_channel else None)
         boots = {f.boot_counter for f in frames}
         if len(boots) != 1:
             raise ConfigError(f"pose {pose_index}: frames from several device boots {boots}",
                               "the device restarted during the pose; capture it again")
         rows = []
-        for i, f in enumerate(frames):
-            row = (int(pose_index), i, int(f.channel), int(f.sequence), int(f.t_start_us),
-                   int(f.t_end_us), float(f.host_time_s), int(f.boot_counter),
-                   _frame_counts128(f))
-            rows.append(row + (frame_crc(*row),))
+        for group in groups:
+            for i, f in enumerate(group):
+                row = (int(pose_index), i, int(f.channel), int(f.sequence), int(f.t_start_us),
+                       int(f.t_end_us), float(f.host_time_s), int(f.boot_counter),
+                       _frame_counts128(f))
+                rows.append(row + (frame_crc(*row),))
         db = self._db
         db.execute("BEGIN IMMEDIATE")
         try:

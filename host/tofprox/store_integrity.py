@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: MIT
 """Integrity of the capture store's frames: the per-frame CRC-32, the checks a pose's frames
-must pass before they are trusted, and the schema 1 → 2 migration that adds the checksums.
+must pass before they are trusted, and the migrations of older layouts (1 → 2 adds the
+checksums, 2 → 3 keys the frames by channel).
 
 :class:`tofprox.store.CaptureStore` uses these; they hold no state of their own.
 """
@@ -17,7 +18,8 @@ import numpy as np
 
 from tofprox.interfaces import N_BINS
 
-__all__ = ["MAX_COUNT", "StoreProblem", "frame_crc", "pose_problem", "migrate_1_to_2", "rollback"]
+__all__ = ["MAX_COUNT", "StoreProblem", "frame_crc", "pose_problem", "migrate_1_to_2", "migrate_2_to_3",
+           "rollback"]
 
 #: The TMF8820's histogram bins are 24-bit counters: a larger stored value is damage.
 MAX_COUNT = (1 << 24) - 1
@@ -98,6 +100,50 @@ def migrate_1_to_2(db: sqlite3.Connection, version: int) -> None:
                    (json.dumps(version),))
         db.execute("INSERT OR REPLACE INTO meta(key, value) VALUES ('migrated_from', ?)",
                    (json.dumps(1),))
+    except BaseException:
+        rollback(db)
+        raise
+    db.execute("COMMIT")
+
+
+_FRAMES_V3 = """
+CREATE TABLE frames_v3 (
+    pose_index INTEGER NOT NULL REFERENCES poses(pose_index),
+    frame_index INTEGER NOT NULL,
+    channel INTEGER NOT NULL,
+    sequence INTEGER NOT NULL,
+    t_start_us INTEGER NOT NULL,
+    t_end_us INTEGER NOT NULL,
+    host_time_s REAL NOT NULL,
+    boot_counter INTEGER NOT NULL,
+    counts BLOB NOT NULL,
+    crc32 INTEGER,
+    PRIMARY KEY (pose_index, channel, frame_index)
+)"""
+_COLUMNS = ("pose_index, frame_index, channel, sequence, t_start_us, t_end_us, host_time_s, "
+            "boot_counter, counts, crc32")
+
+
+def migrate_2_to_3(db: sqlite3.Connection, version: int, migrated_from: int) -> None:
+    """Schema 2 → 3 in one transaction: the frames re-keyed by (pose, channel, frame).
+
+    The rows, checksums included, are copied unchanged. A store of one channel gets
+    ``meta["channels"] = [meta["channel"]]`` when it names its channel, so that channel's
+    frames are read (and resumed) as before. ``migrated_from`` keeps the oldest layout.
+    """
+    db.execute("BEGIN IMMEDIATE")
+    try:
+        db.execute(_FRAMES_V3)
+        db.execute(f"INSERT INTO frames_v3 ({_COLUMNS}) SELECT {_COLUMNS} FROM frames")
+        db.execute("DROP TABLE frames")
+        db.execute("ALTER TABLE frames_v3 RENAME TO frames")
+        meta = {k: json.loads(v) for k, v in db.execute("SELECT key, value FROM meta")}
+        updates = {"schema_version": version,
+                   "migrated_from": meta.get("migrated_from", migrated_from)}
+        if "channels" not in meta and isinstance(meta.get("channel"), int):
+            updates["channels"] = [meta["channel"]]
+        db.executemany("INSERT OR REPLACE INTO meta(key, value) VALUES (?, ?)",
+                       [(k, json.dumps(v)) for k, v in updates.items()])
     except BaseException:
         rollback(db)
         raise

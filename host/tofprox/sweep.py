@@ -184,9 +184,15 @@ class SweepSettings:
     settle_s:
         Wait after each move before the first frame may start, s.
     n_frames:
-        Frames per pose (the paper: 50).
+        Measurements per pose (the paper: 50); each gives one histogram of every recorded
+        channel.
     channel:
-        Channel stored (1..9 = zones; the paper uses one zone).
+        The detection channel (1..9 = zones; the paper uses one zone, 5): the model a plain
+        ``build-model`` builds, and what ``live`` watches by default.
+    channels:
+        The channels recorded at every pose (0 = reference, 1..9 = zones), ``channel`` among
+        them; None = ``channel`` alone. ``tofprox sweep`` records all nine zones by default
+        ([sweep].channels), so one sweep gives a model per zone.
     frame_rate_hz:
         Expected frame rate, for the duration estimate only (the paper: 3.5 FPS).
     position_tol:
@@ -200,6 +206,7 @@ class SweepSettings:
     channel: int = 5
     frame_rate_hz: float = 3.5
     position_tol: float = 0.01
+    channels: tuple[int, ...] | None = None
 
     def __post_init__(self) -> None:
         finite = all(math.isfinite(float(x)) for x in (self.speed, self.accel, self.settle_s,
@@ -212,6 +219,21 @@ class SweepSettings:
                               "required")
         if not 0 <= self.channel <= 9:
             raise ConfigError(f"sweep: channel {self.channel} is not 0..9")
+        if self.channels is not None:
+            chans = list(self.channels)
+            if not chans or len(set(chans)) != len(chans) or not all(0 <= c <= 9 for c in chans):
+                raise ConfigError(f"sweep: channels {chans} must be distinct channels 0..9",
+                                  "e.g. [sweep].channels = [1, 2, 3, 4, 5, 6, 7, 8, 9]")
+            if self.channel not in chans:
+                raise ConfigError(f"sweep: the detection channel {self.channel} is not among "
+                                  f"the recorded channels {chans}",
+                                  "add it to [sweep].channels, or set [sensor].channel to one "
+                                  "of them")
+
+    @property
+    def recorded(self) -> tuple[int, ...]:
+        """The channels recorded at every pose, ascending."""
+        return tuple(sorted(self.channels)) if self.channels is not None else (self.channel,)
 
 
 @dataclass
@@ -259,8 +281,9 @@ class SweepPlan:
             lines.append(f"  q{j + 1}: [{math.degrees(lo):.1f}, {math.degrees(hi):.1f}]")
         lines.append(f"motion: speed {s.speed} rad/s (cap {e.max_speed}), accel {s.accel} "
                      f"rad/s² (cap {e.max_accel}), settle {s.settle_s} s, serpentine order")
-        lines.append(f"capture: {s.n_frames} frames per pose of channel {s.channel}, "
-                     f"≈{s.frame_rate_hz} FPS")
+        chans = (f"channel {s.channel}" if len(s.recorded) == 1 else
+                 f"channels {', '.join(map(str, s.recorded))} (detection channel {s.channel})")
+        lines.append(f"capture: {s.n_frames} frames per pose of {chans}, ≈{s.frame_rate_hz} FPS")
         todo = len([i for i in self.order if i not in skip])
         est = self.estimate_s(start_q, skip)
         lines.append(f"to do: {todo} of {g.n_poses} poses, estimated {est / 3600:.2f} h "
@@ -326,28 +349,53 @@ def move_time(distance: float, speed: float, accel: float) -> float:
     return 2.0 * math.sqrt(distance / accel)
 
 
-def capture_frames(frames: Iterator[ChannelHistogram], n: int, channel: int, not_before: float,
-                   sync: ClockSync, boot_counter: int) -> list[ChannelHistogram]:
-    """The next ``n`` frames of ``channel`` whose capture started at or after ``not_before``.
+def capture_frames(frames: Iterator[ChannelHistogram], n: int, channel: int | Sequence[int],
+                   not_before: float, sync: ClockSync,
+                   boot_counter: int) -> list[ChannelHistogram]:
+    """The histograms of the next ``n`` measurements whose capture started at or after
+    ``not_before``: ``n`` of ``channel``, or, for several channels, ``n`` of each (every
+    measurement complete: a measurement missing one of them is skipped), in arrival order.
 
-    Frames started earlier (e.g. during the move) are discarded. Start times are the device
-    ``t_start_us`` mapped to host time by ``sync`` (updated with every frame received).
-    Raises :class:`DeviceError` when the device rebooted (boot counter changed).
+    Measurements started earlier (e.g. during the move) are discarded. Start times are the
+    device ``t_start_us`` mapped to host time by ``sync``, updated with every histogram of the
+    lowest channel asked for (the first of a measurement to arrive; pass the ``latency_s`` of
+    that channel). Raises :class:`DeviceError` when the device rebooted (boot counter changed),
+    stopped sending, or keeps sending measurements without one of the channels.
     """
+    wanted = ((int(channel),) if isinstance(channel, (int, np.integer))
+              else tuple(sorted({int(c) for c in channel})))
     got: list[ChannelHistogram] = []
+    group: dict[int, ChannelHistogram] = {}
+    seen: set[int] = set()
+    incomplete, limit = 0, max(2 * n, 10)
     for frame in frames:
-        sync.add(frame.t_end_us, frame.host_time_s)
         if frame.boot_counter != boot_counter:
             raise DeviceError(f"device boot counter changed {boot_counter} → "
                               f"{frame.boot_counter}: the sensor restarted mid-sweep",
                               "check the USB cable and power, then rerun with --resume")
-        if frame.channel != channel:
+        if frame.channel not in wanted:
             continue
-        if sync.to_host(frame.t_start_us) < not_before:
+        if frame.channel == wanted[0]:
+            sync.add(frame.t_end_us, frame.host_time_s)
+        seen.add(frame.channel)
+        if group and (frame.sequence != next(iter(group.values())).sequence
+                      or frame.channel in group):
+            incomplete += 1  # a histogram of that measurement was lost, or is never sent
+            if incomplete > limit:
+                missing = sorted(set(wanted) - seen) or sorted(set(wanted) - set(group))
+                raise DeviceError(f"the sensor sent {incomplete} measurements without channel "
+                                  f"{', '.join(map(str, missing))}",
+                                  "check [sensor].channel_mask (it must select every recorded "
+                                  "channel) and the USB link, then --resume")
+            group = {}
+        group[frame.channel] = frame
+        if len(group) < len(wanted):
             continue
-        got.append(frame)
-        if len(got) == n:
-            return got
+        if len(sync) and sync.to_host(frame.t_start_us) >= not_before:
+            got.extend(group[c] for c in wanted)
+            if len(got) == n * len(wanted):
+                return got
+        group = {}
     raise DeviceError("the sensor stopped sending frames", "check the device, then --resume")
 
 
@@ -376,8 +424,8 @@ def run_sweep(plan: SweepPlan, robot: Robot, sensor: Sensor, store, clock: Clock
 
     The plan is checked against the envelope (including the robot's current position) before
     any motion. ``latency_s`` is the fixed delay from a frame's ``t_end_us`` to its reception
-    (see :class:`ClockSync`); it keeps frames that started before settling from passing as
-    settled. ``total`` is the progress bar's whole (default: the grid's poses; an adaptive sweep
+    (see :class:`ClockSync`) of the lowest recorded channel; it keeps frames that started
+    before settling from passing as settled. ``total`` is the progress bar's whole (default: the grid's poses; an adaptive sweep
     passes its budget). Returns the number of poses captured in this run.
     """
     from tqdm import tqdm
@@ -386,6 +434,10 @@ def run_sweep(plan: SweepPlan, robot: Robot, sensor: Sensor, store, clock: Clock
     done = store.completed()
     todo = [i for i in plan.order if i not in done]
     check_plan(plan, robot.joint_state().q)
+    stored = tuple(getattr(store, "channels", ()) or ())
+    if stored and stored != s.recorded:
+        raise ConfigError(f"the store records channels {list(stored)}, the sweep settings "
+                          f"{list(s.recorded)}", "sweep with the store's channels")
     if not todo:
         return 0
     boot = int(store.meta["boot_counter"])
@@ -413,7 +465,7 @@ def run_sweep(plan: SweepPlan, robot: Robot, sensor: Sensor, store, clock: Clock
                 raise RobotError(f"pose {i}: robot is {err:.4f} rad from its target after "
                                  f"settling (tolerance {s.position_tol})",
                                  "check for a protective stop or obstruction, then --resume")
-            got = capture_frames(frames, s.n_frames, s.channel, settled, sync, boot)
+            got = capture_frames(frames, s.n_frames, s.recorded, settled, sync, boot)
             # A protective / emergency stop or a push during the capture: discard this pose.
             check_held(robot, q_actual, s.position_tol, f"pose {i}")
             store.add_pose(i, q, q_actual, got, clock.now())

@@ -6,7 +6,9 @@ import pytest
 from tofprox.cli import main
 
 #: A small sweep on the simulator: wrist joints q4..q6 over a grid (degrees), the envelope
-#: around the base pose. Shared by the host, fuzz and end-to-end tests.
+#: around the base pose. Shared by the host, fuzz and end-to-end tests. It records the detection
+#: channel only (a single-channel sweep, as before nine-zone sweeps; the simulator renders one
+#: zone ~5x faster than nine); tests/e2e/test_sweep_zones.py sweeps all nine.
 SIM_SWEEP = """
 [robot]
 spec = "sim"
@@ -25,6 +27,7 @@ max_deg = [10, -80, 100, -10, 80, 80]
 max_speed = 3.0
 max_accel = 6.0
 [sweep]
+channels = [5]
 n_frames = {n_frames}
 settle_s = 0.2
 speed = 3.0

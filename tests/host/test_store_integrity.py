@@ -128,7 +128,7 @@ def test_a_schema_1_store_is_still_checked_and_migrated(store, tmp_path, capsys)
     _flip_count(path, 2, 1, 7)
     assert _build(path, tmp_path, capsys)[0] == 0  # readable without checksums
     with CaptureStore(path) as st:  # read-write: migrated
-        assert st.meta["schema_version"] == 2 and st.meta["migrated_from"] == 1
+        assert st.meta["schema_version"] == 3 and st.meta["migrated_from"] == 1
         assert st.verify() == []
     _sql(path, "UPDATE frames SET sequence = sequence + 1 WHERE pose_index=4 AND frame_index=0")
     rc, err = _build(path, tmp_path, capsys)
@@ -138,7 +138,7 @@ def test_a_schema_1_store_is_still_checked_and_migrated(store, tmp_path, capsys)
 def test_a_future_schema_is_named(store):
     _, path = store
     _sql(path, "UPDATE meta SET value='9' WHERE key='schema_version'")
-    with pytest.raises(ConfigError, match="schema version 9, this tofprox reads versions 1, 2"):
+    with pytest.raises(ConfigError, match="schema version 9, this tofprox reads versions 1, 2, 3"):
         CaptureStore(path, readonly=True)
 
 

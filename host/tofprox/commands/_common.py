@@ -52,11 +52,24 @@ def _deg_list(section: dict, key: str, n: int | None, where: str) -> list[float]
     return [math.radians(float(x)) for x in value]
 
 
-def sensor_config(settings: Settings) -> SensorConfig:
-    """The :class:`SensorConfig` from ``[sensor]`` (defaults: the paper's setup)."""
+def sensor_config(settings: Settings, channels=None) -> SensorConfig:
+    """The :class:`SensorConfig` from ``[sensor]`` (defaults: the paper's setup).
+
+    ``channels``: the channels that must be streamed (a sweep's recorded channels); the default
+    channel mask selects exactly them (else the detection channel), and an explicit
+    ``[sensor].channel_mask`` that leaves one out is refused.
+    """
     s = settings.section("sensor")
     d = SensorConfig()
     channel = int(settings.get("sensor.channel", 5, flag="channel"))
+    need = sorted(set(channels) if channels else {channel})
+    mask = int(s.get("channel_mask", sum(1 << c for c in need)))
+    left_out = [c for c in need if not mask >> c & 1]
+    if left_out:
+        raise ConfigError(f"[sensor].channel_mask 0x{mask:03x} does not select channel "
+                          f"{', '.join(map(str, left_out))}, which the sweep records",
+                          "remove channel_mask (it then selects the recorded channels) or add "
+                          "those bits")
     try:
         return SensorConfig(period_ms=int(s.get("period_ms", d.period_ms)),
                             kilo_iterations=int(s.get("kilo_iterations", d.kilo_iterations)),
@@ -64,7 +77,7 @@ def sensor_config(settings: Settings) -> SensorConfig:
                             short_range=bool(s.get("short_range", d.short_range)),
                             first_bin=int(s.get("first_bin", d.first_bin)),
                             last_bin=int(s.get("last_bin", d.last_bin)),
-                            channel_mask=int(s.get("channel_mask", 1 << channel)),
+                            channel_mask=mask,
                             i2c_khz=int(s.get("i2c_khz", d.i2c_khz)))
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"config: bad value in [sensor]: {exc}") from exc
@@ -113,12 +126,16 @@ def grid_from(settings: Settings):
 
 
 def sweep_settings_from(settings: Settings):
-    """The :class:`tofprox.sweep.SweepSettings` from ``[sweep]`` and ``[sensor].channel``."""
+    """The :class:`tofprox.sweep.SweepSettings` from ``[sweep]`` and ``[sensor].channel``.
+
+    The channels recorded are ``--channels`` / ``[sweep].channels``, by default all nine zones
+    (one sweep, a model per zone; the detection channel is one of them).
+    """
     from tofprox.sweep import SweepSettings
 
     s = settings.section("sweep")
     d = SweepSettings()
-    from tofprox.commands._values import MAX_FRAMES, require_float, require_int
+    from tofprox.commands._values import MAX_FRAMES, ZONES, require_float, require_int
 
     return SweepSettings(
         speed=require_float(s.get("speed", d.speed), "sweep.speed", 0.0, lo_open=True),
@@ -131,7 +148,8 @@ def sweep_settings_from(settings: Settings):
         frame_rate_hz=require_float(s.get("frame_rate_hz", d.frame_rate_hz),
                                     "sweep.frame_rate_hz", 0.0, lo_open=True),
         position_tol=require_float(s.get("position_tol", d.position_tol), "sweep.position_tol",
-                                   0.0, lo_open=True))
+                                   0.0, lo_open=True),
+        channels=tuple(settings.get("sweep.channels", list(ZONES), flag="channels")))
 
 
 #: The model file commands look for when none is given (what 'build-model reference.sqlite' writes).

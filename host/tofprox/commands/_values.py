@@ -17,7 +17,11 @@ from tofprox.errors import ConfigError
 #: Largest frame count per pose / calibration accepted (the paper takes 50).
 MAX_FRAMES = 100_000
 
-__all__ = ["MAX_FRAMES", "positive_int", "nonneg_int", "positive_float", "require_int", "require_float"]
+#: The nine zones of the 3x3 map (channels 1..9; channel 0 is the reference).
+ZONES = tuple(range(1, 10))
+
+__all__ = ["MAX_FRAMES", "ZONES", "positive_int", "nonneg_int", "positive_float", "channel_list",
+           "require_int", "require_float"]
 
 
 def _int(text: str) -> int:
@@ -51,6 +55,26 @@ def nonneg_int(text: str) -> int:
     if value < 0:
         raise argparse.ArgumentTypeError(f"{value} must not be negative")
     return value
+
+
+def channel_list(text: str) -> list[int]:
+    """argparse type: channels as ``all`` (the nine zones 1..9), ``5``, ``1,2,3`` or ``1-9``."""
+    text = text.strip().lower()
+    if text in ("all", "zones"):
+        return list(ZONES)
+    out: list[int] = []
+    for part in text.split(","):
+        lo, sep, hi = part.strip().partition("-")
+        try:
+            a, b = int(lo), int(hi) if sep else int(lo)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a channel list (e.g. all, 5, "
+                                             "1,2,3 or 1-9)") from None
+        if not (0 <= a <= b <= 9):
+            raise argparse.ArgumentTypeError(f"{part.strip()!r}: channels are 0..9 (0 = the "
+                                             "reference, 1..9 = zones)")
+        out.extend(c for c in range(a, b + 1) if c not in out)
+    return sorted(out)
 
 
 def positive_float(text: str) -> float:

@@ -12,7 +12,7 @@ from pathlib import Path
 from tofprox.commands._common import (Settings, add_config_arg, envelope_from, eprint, grid_from,
                                       load_config, sensor_config, sim_options,
                                       sweep_settings_from)
-from tofprox.commands._values import nonneg_int, positive_int
+from tofprox.commands._values import channel_list, nonneg_int, positive_int
 from tofprox.errors import ConfigError, RobotError
 
 __all__ = ["register", "run_from_settings", "resume_command"]
@@ -24,7 +24,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Move the robot over a grid of joint poses in serpentine order (speed and "
                     "acceleration capped, every target checked against the envelope before any "
                     "motion), wait a settle time at each pose, take N frames and store them "
-                    "(SQLite, one transaction per pose). A killed or interrupted sweep loses at "
+                    "(SQLite, one transaction per pose): one histogram of every recorded channel per "
+                    "frame, by default all nine zones (--channels), so one sweep gives a model "
+                    "per zone. A killed or interrupted sweep loses at "
                     "most the pose in progress; rerun with --resume to continue it. "
                     "The preset 'sweep' (--config sweep) holds the paper's grid (2,304 poses, ~10 h); "
                     "Ctrl-C stops after discarding the pose in progress and prints the --resume "
@@ -36,6 +38,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("-o", "--out", type=Path, help="capture store to write (.sqlite) [sweep.out]")
     p.add_argument("--n-frames", type=positive_int, help="frames per pose [sweep.n_frames] (50)")
     p.add_argument("--channel", type=int, help="detection channel 1..9 [sensor.channel] (5)")
+    p.add_argument("--channels", type=channel_list, metavar="LIST",
+                   help="channels recorded per pose: 'all' (the nine zones 1..9), '5' (one "
+                        "zone, as the paper; ~20%% faster on the board), '1,2,5' or '1-9'; the "
+                        "detection channel must be one of them [sweep.channels] (all)")
     p.add_argument("--dry-run", action="store_true",
                    help="print the plan, its duration estimate and the envelope; move nothing")
     p.add_argument("--resume", action="store_true",
@@ -64,9 +70,10 @@ def resume_command(s: Settings, out: Path) -> str:
     if getattr(a, "config", None) is not None:
         argv += ["--config", str(a.config)]
     for flag, dest in (("--robot", "robot"), ("--sensor", "sensor"), ("--n-frames", "n_frames"),
-                       ("--channel", "channel"), ("--seed", "seed")):
-        if getattr(a, dest, None) is not None:
-            argv += [flag, str(getattr(a, dest))]
+                       ("--channel", "channel"), ("--channels", "channels"), ("--seed", "seed")):
+        value = getattr(a, dest, None)
+        if value is not None:
+            argv += [flag, ",".join(map(str, value)) if isinstance(value, list) else str(value)]
     if getattr(a, "adaptive", False):
         argv += ["--adaptive"]
         if getattr(a, "budget", None) is not None:
@@ -77,12 +84,17 @@ def resume_command(s: Settings, out: Path) -> str:
 
 def _check_resume(store, meta: dict) -> None:
     old = store.meta
-    for key in ("grid", "n_frames", "channel", "sensor_config", "sensor_id", "adaptive_sweep"):
-        if old.get(key) != meta.get(key):
+    for key in ("grid", "n_frames", "channel", "channels", "sensor_config", "sensor_id",
+                "adaptive_sweep"):
+        stored = list(store.channels) if key == "channels" else old.get(key)
+        if stored != meta.get(key):
+            hint = ("resume with the same config and sensor, or start a new --out"
+                    if key != "channels" else
+                    f"resume with --channels {','.join(map(str, stored or []))} (or "
+                    "[sweep].channels) as the store was swept, or start a new --out")
             raise ConfigError(
                 f"--resume: {key} differs from the sweep in {store.path} "
-                f"(stored {old.get(key)!r}, now {meta.get(key)!r})",
-                "resume with the same config and sensor, or start a new --out")
+                f"(stored {stored!r}, now {meta.get(key)!r})", hint)
 
 
 def _print_estimate(plan, robot, done: set[int]) -> None:
@@ -137,7 +149,7 @@ def run_from_settings(s: Settings) -> int:
         raise ConfigError(f"{out} already exists", "pass --resume to continue it, or another -o")
     if resume and not out.exists():
         raise ConfigError(f"--resume: {out} does not exist", "start the sweep without --resume")
-    cfg = sensor_config(s)
+    cfg = sensor_config(s, settings.recorded)
     with open_backends(robot_spec, sensor_spec, envelope=envelope,
                        **sim_options(s),
                        connect_timeout_s=float(s.get("robot.connect_timeout_s", 5.0))) as b:
@@ -149,6 +161,7 @@ def run_from_settings(s: Settings) -> int:
                 "protocol_version": info.protocol_version, "schema_hash": int(info.schema_hash),
                 "board": info.board, "sensor_app_version": info.sensor_app_version,
                 "n_frames": settings.n_frames, "channel": settings.channel,
+                "channels": list(settings.recorded),
                 "sensor_config": dataclasses.asdict(cfg), "envelope": envelope.to_meta(),
                 "sweep_settings": dataclasses.asdict(settings), "robot": robot_spec,
                 "sensor": sensor_spec, "tofprox_version": __version__,
@@ -172,7 +185,7 @@ def run_from_settings(s: Settings) -> int:
             _print_estimate(plan, b.robot, store.completed())
             t0 = time.monotonic()
             sim_t0 = b.clock.now()
-            latency = b.transport_latency_s(cfg.i2c_khz, settings.channel)
+            latency = b.transport_latency_s(cfg.i2c_khz, settings.recorded[0])
             show = not getattr(s.args, "no_progress", False)
             try:
                 if adaptive is not None:
