@@ -16,8 +16,8 @@ from typing import Callable
 
 import numpy as np
 
-__all__ = ["calibration_path", "find_calibration", "j1_q", "calibrate_with", "check_model_sensor",
-           "model_sensor_serial"]
+__all__ = ["calibration_path", "find_calibration", "j1_q", "calibrate_with", "calibrate_zones_with",
+           "check_model_sensor", "model_sensor_serial"]
 
 
 def calibration_path(model_path: Path, boot_counter: int, sensor_serial: int | None = None) -> Path:
@@ -124,20 +124,42 @@ def calibrate_with(model, robot, sensor, clock, settle_s: float, speed: float, a
                    say: Callable[[str], None] | None = None):
     """Move to J_1, take ``n_frames`` frames of ``channel`` started after settling, calibrate.
 
-    ``latency_s``: fixed ``t_end_us`` → reception delay (see :class:`ClockSync`).
-    ``position_tol``: largest |q − J_1| (rad) after settling and during the capture; a
-    protective stop or a push in between raises :class:`RobotError` and stores nothing.
-    ``say``: called with a line announcing the move before the robot moves (the command prints
-    it); ``progress``: a tqdm bar over the frames.
+    :func:`calibrate_zones_with` for one model; returns its :class:`Calibration`.
+    """
+    return calibrate_zones_with({int(channel): model}, robot, sensor, clock, settle_s, speed,
+                                accel, n_frames, latency_s, position_tol, progress,
+                                say)[int(channel)]
+
+
+def calibrate_zones_with(models: dict, robot, sensor, clock, settle_s: float, speed: float,
+                         accel: float, n_frames: int, latency_s: float = 0.0,
+                         position_tol: float = 0.01, progress: bool = False,
+                         say: Callable[[str], None] | None = None) -> dict:
+    """Move to J_1 once, take ``n_frames`` measurements of every channel of ``models``
+    ({channel: ReferenceModel} of one sweep), started after settling; one calibration each.
+
+    ``latency_s``: fixed ``t_end_us`` → reception delay of the lowest channel (see
+    :class:`ClockSync`). ``position_tol``: largest |q − J_1| (rad) after settling and during
+    the capture; a protective stop or a push in between raises :class:`RobotError` and stores
+    nothing. ``say``: called with a line announcing the move before the robot moves (the
+    command prints it); ``progress``: a tqdm bar over the measurements. Returns
+    {channel: Calibration}.
     """
     from tqdm import tqdm
 
+    from tofprox.errors import ConfigError
     from tofprox.method import calibrate
     from tofprox.sweep import capture_frames, check_held
     from tofprox.timesync import ClockSync
 
+    channels = sorted(int(c) for c in models)
     info = sensor.hello()
-    q1 = j1_q(model)
+    q1 = j1_q(models[channels[0]])
+    for c in channels[1:]:
+        if not np.allclose(j1_q(models[c]), q1, rtol=0, atol=1e-9):
+            raise ConfigError(f"the models of channels {channels[0]} and {c} have different "
+                              "first reference poses J_1 (not one sweep)",
+                              "rebuild the zone models from one store with 'tofprox build-model'")
     if say is not None:
         here = np.asarray(robot.joint_state().q, dtype=np.float64)
         say("calibrate: the robot moves to J_1 = ("
@@ -153,19 +175,20 @@ def calibrate_with(model, robot, sensor, clock, settle_s: float, speed: float, a
 
     def counted():
         for f in sensor.histograms():
-            if f.channel == channel and bar.n < n_frames:
+            if f.channel == channels[-1] and bar.n < n_frames:
                 bar.update(1)
             yield f
 
     with bar:
-        frames = capture_frames(counted(), n_frames, channel, clock.now(),
+        frames = capture_frames(counted(), n_frames, channels, clock.now(),
                                 ClockSync(latency_s=latency_s), info.boot_counter)
     check_held(robot, q_settled, position_tol, "calibration at J_1")
-    hists = np.stack([f.histogram() for f in frames])
-    return calibrate(model, hists, info.boot_counter,
-                     metadata={"sensor_serial": int(info.sensor_serial),
-                               "boot_counter": int(info.boot_counter),
-                               "firmware_version": info.firmware_version,
-                               "model_sensor_serial": model_sensor_serial(model)})
-
-
+    meta = {"sensor_serial": int(info.sensor_serial), "boot_counter": int(info.boot_counter),
+            "firmware_version": info.firmware_version}
+    out = {}
+    for c in channels:
+        hists = np.stack([f.histogram() for f in frames if f.channel == c])
+        out[c] = calibrate(models[c], hists, info.boot_counter,
+                           metadata=dict(meta, channel=c,
+                                         model_sensor_serial=model_sensor_serial(models[c])))
+    return out

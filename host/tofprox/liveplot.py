@@ -25,6 +25,7 @@ def frame_view(model: Any, detector: Any, hist: np.ndarray, q: np.ndarray, detec
     (calibrated, ambient-removed, normalised histogram), ``mu``, ``sigma`` (√ of the variance
     the detector uses, floor included), ``flagged`` (p < t), ``distance_m`` and ``bin_to_m``.
     """
+    model = getattr(detector, "model", model)  # the zone's own model when several are watched
     p, h, inside = detector.likelihood(hist, q)
     p, h = p[0], h[0]
     base = getattr(detector.params, "base", detector.params)  # tofprox's detector: TofproxParams

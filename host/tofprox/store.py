@@ -274,7 +274,7 @@ class CaptureStore:
         chans = self.channels
         return chans[0] if chans else None
 
-    def _channel(self, channel: int | None) -> int | None:
+    def recorded_channel(self, channel: int | None = None) -> int | None:
         """``channel`` (default: the detection channel), refused when it was not recorded."""
         if channel is None:
             return self.detection_channel
@@ -383,7 +383,7 @@ class CaptureStore:
         or naming the first pose whose frames of it are missing, fail their checksum, or hold
         counts ≥ 2**24 (see :meth:`verify`).
         """
-        channel = self._channel(channel)
+        channel = self.recorded_channel(channel)
         n = int(self._meta["n_frames"])
         poses = self._db.execute(
             "SELECT pose_index, q_target, q_actual, boot_counter FROM poses ORDER BY pose_index"

@@ -168,20 +168,21 @@ def model_path_from(settings: Settings) -> Path:
                       "pass --model MODEL.npz (from 'tofprox build-model'), or set [live].model")
 
 
-def model_calibration(settings: Settings, model, model_path: Path, device):
+def model_calibration(settings: Settings, model, model_path: Path, device,
+                      explicit: bool = True):
     """The calibration for ``device`` (a HELLO's :class:`~tofprox.interfaces.DeviceInfo`).
 
     Refuses, unless ``--allow-other-sensor`` / ``[live].allow_other_sensor``, a model or
     calibration of another sensor serial; ``--calibration`` / ``[live].calibration`` names the
-    file, else it is looked up by serial and boot counter.
+    file (``explicit``: it is this model's; a zone model's is always looked up), else it is
+    looked up by serial and boot counter.
     """
     from tofprox.calibration import check_model_sensor, find_calibration
 
     allow = bool(settings.get("live.allow_other_sensor", False, flag="allow_other_sensor"))
     check_model_sensor(model, device.sensor_serial, str(model_path), allow)
-    return find_calibration(model_path, device.boot_counter,
-                            settings.get("live.calibration", flag="calibration"),
-                            device.sensor_serial, allow)
+    given = settings.get("live.calibration", flag="calibration") if explicit else None
+    return find_calibration(model_path, device.boot_counter, given, device.sensor_serial, allow)
 
 
 def model_sensor_config(model, settings: Settings) -> SensorConfig:
@@ -196,10 +197,13 @@ def model_sensor_config(model, settings: Settings) -> SensorConfig:
 
 
 def model_channel(model, settings: Settings) -> int:
-    """The detection channel of the model's sweep (falls back to ``[sensor].channel``)."""
-    meta = model_store_meta(model)
-    if "channel" in meta:
-        return int(meta["channel"])
+    """The channel the model was built from (``metadata["channel"]``), else the detection
+    channel of its sweep, else ``[sensor].channel``."""
+    from tofprox.zone_models import model_channel_of
+
+    own = model_channel_of(model)
+    if own is not None:
+        return own
     return int(settings.get("sensor.channel", 5, flag="channel"))
 
 

@@ -17,8 +17,7 @@ from tofprox.errors import ConfigError
 #: Largest frame count per pose / calibration accepted (the paper takes 50).
 MAX_FRAMES = 100_000
 
-#: The nine zones of the 3x3 map (channels 1..9; channel 0 is the reference).
-ZONES = tuple(range(1, 10))
+from tofprox.zone_models import ZONES
 
 __all__ = ["MAX_FRAMES", "ZONES", "positive_int", "nonneg_int", "positive_float", "channel_list",
            "require_int", "require_float"]

@@ -7,6 +7,7 @@ import argparse
 from pathlib import Path
 
 from tofprox.commands._common import Settings, add_config_arg, eprint, load_config
+from tofprox.commands._values import channel_list
 
 __all__ = ["register"]
 
@@ -17,12 +18,18 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Read a capture store written by 'tofprox sweep' and write the reference "
                     "model: per pose the mean M and variance V of the preprocessed histograms, "
                     "the sampled joints J, the raw mean of the first pose (for calibration) and "
-                    "the sweep's metadata (sensor id, versions, grid).")
+                    "the sweep's metadata (sensor id, versions, grid). A sweep of several "
+                    "channels gives a model per channel: the detection channel's at --out, "
+                    "every other one at OUT.zones/channel-C.npz (what 'live --zones' and "
+                    "'calibrate' use).")
     p.add_argument("store", nargs="?", type=Path,
                    help="capture store (.sqlite) [model.store], else the sweep's [sweep].out")
     p.add_argument("-o", "--out", type=Path,
                    help="output model file (.npz) [model.out], else [live].model, else STORE "
                         "with .npz")
+    p.add_argument("--channels", type=channel_list, metavar="LIST",
+                   help="channels to build models of: 'all' (zones 1..9), '5', '1,2,5' "
+                        "(default: every channel the sweep recorded)")
     add_config_arg(p)
     p.set_defaults(func=run)
 
@@ -31,6 +38,7 @@ def run(args: argparse.Namespace) -> int:
     from tofprox.errors import ConfigError
     from tofprox.method import ReferenceModel
     from tofprox.store import CaptureStore
+    from tofprox.zone_models import ZONES, zone_model_path
 
     s = Settings(args, load_config(args.config))
     store_path = s.get("model.store", flag="store") or s.get("sweep.out")
@@ -41,9 +49,6 @@ def run(args: argparse.Namespace) -> int:
     store_path = Path(store_path)
     out = Path(s.get("model.out", flag="out") or s.get("live.model")
                or store_path.with_suffix(".npz"))
-    if out.exists() and s.get("model.out", flag="out") is None:
-        raise ConfigError(f"{out} already exists (a model someone may need)",
-                          "pass -o NEW.npz, or delete the old model first")
     with CaptureStore(store_path, readonly=True) as store:
         n = len(store)
         grid_n = 1
@@ -55,7 +60,19 @@ def run(args: argparse.Namespace) -> int:
                               f"incomplete (missing pose {missing[0]}"
                               + (f" and {len(missing) - 1} more)" if len(missing) > 1 else ")"),
                               "complete it with 'tofprox sweep --config ... --resume'")
-        model = ReferenceModel.from_store(store)
-    model.save(out)
-    eprint(f"model: {n} poses from {store_path} → {out}")
+        wanted = args.channels or [c for c in store.channels
+                                   if c in ZONES or c == store.detection_channel]
+        for c in wanted:
+            store.recorded_channel(c)   # refuses a channel the sweep did not record, by name
+        main = store.detection_channel if store.detection_channel in wanted else wanted[0]
+        outs = {c: out if c == main else zone_model_path(out, c) for c in wanted}
+        for path in outs.values():
+            if path.exists() and s.get("model.out", flag="out") is None:
+                raise ConfigError(f"{path} already exists (a model someone may need)",
+                                  "pass -o NEW.npz, or delete the old model first")
+        for c, path in outs.items():
+            model = ReferenceModel.from_store(store, channel=c)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            model.save(path)
+            eprint(f"model: channel {c}, {n} poses from {store_path} → {path}")
     return 0

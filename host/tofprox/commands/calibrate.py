@@ -13,8 +13,8 @@ from tofprox.commands._values import (MAX_FRAMES, nonneg_int, positive_int, requ
                                       require_int)
 
 # The procedure lives in tofprox.calibration; re-exported for existing imports.
-from tofprox.calibration import (calibrate_with, calibration_path, check_model_sensor,  # noqa: F401
-                                 find_calibration, j1_q)
+from tofprox.calibration import (calibrate_with, calibrate_zones_with,  # noqa: F401
+                                 calibration_path, check_model_sensor, find_calibration, j1_q)
 
 __all__ = ["register", "calibrate_with", "calibration_path", "find_calibration"]
 
@@ -28,13 +28,16 @@ def register(sub: argparse._SubParsersAction) -> None:
                     "M_1 − mean is stored keyed by the sensor's serial and boot counter, by default "
                     "in MODEL.calib/sensor-S/boot-N.npz next to the model. 'tofprox live' refuses "
                     "to run "
-                    "without a calibration for the current boot.")
+                    "without a calibration for the current boot. When the model has zone "
+                    "models beside it (MODEL.zones/, from a sweep of several channels), every "
+                    "zone is calibrated from the same frames, each next to its model.")
     p.add_argument("--model", type=Path, help="reference model (.npz) [live.model]")
     p.add_argument("--robot", help="'ur:HOST' or 'sim' [robot].spec")
     p.add_argument("--sensor", "--port", dest="sensor",
                    help="serial port, URL or 'sim' [sensor].spec")
     p.add_argument("-o", "--out", type=Path,
-                   help="calibration file (default MODEL.calib/boot-N.npz)")
+                   help="calibration file of the model's own channel (default "
+                        "MODEL.calib/sensor-S/boot-N.npz; zone models' always beside them)")
     p.add_argument("--n-frames", type=positive_int, help="frames at J_1 [calibrate.n_frames] (50)")
     p.add_argument("--allow-other-sensor", action="store_true", default=None,
                    help="calibrate a model swept with another sensor serial (refused by default)")
@@ -45,7 +48,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from tofprox.backends import open_backends
+    from tofprox.errors import ConfigError
     from tofprox.method import ReferenceModel
+    from tofprox.zone_models import available_zones, load_zone_models
 
     s = Settings(args, load_config(args.config))
     # Every value is checked before the robot moves.
@@ -60,6 +65,9 @@ def run(args: argparse.Namespace) -> int:
     model = ReferenceModel.load(model_path)
     envelope = envelope_from(s)
     channel = model_channel(model, s)
+    models = {channel: (model_path, model)}
+    if len(available_zones(model_path, model)) > 1:   # a sweep of several zones: all of them
+        models.update(load_zone_models(model_path, model))
     with open_backends(s.get("robot.spec", flag="robot", required=True),
                        s.get("sensor.spec", flag="sensor", required=True), envelope=envelope,
                        **sim_options(s),
@@ -68,15 +76,23 @@ def run(args: argparse.Namespace) -> int:
         check_model_sensor(model, info.sensor_serial, str(model_path),
                            bool(s.get("live.allow_other_sensor", False, flag="allow_other_sensor")))
         cfg = model_sensor_config(model, s)
+        unsent = [c for c in models if not cfg.channel_mask >> c & 1]
+        if unsent:
+            raise ConfigError(f"the sweep's channel mask 0x{cfg.channel_mask:03x} does not "
+                              f"select channel {', '.join(map(str, unsent))}",
+                              "rebuild the zone models from the sweep that recorded them")
         b.sensor.configure(cfg)
-        calib = calibrate_with(model, b.robot, b.sensor, b.clock,
-                               settle_s=settle_s, speed=speed, accel=accel, n_frames=n_frames,
-                               channel=channel,
-                               latency_s=b.transport_latency_s(cfg.i2c_khz, channel),
-                               progress=True, say=eprint)
-    out = Path(s.get("calibrate.out", flag="out")
-               or calibration_path(model_path, calib.boot_counter, info.sensor_serial))
-    out.parent.mkdir(parents=True, exist_ok=True)
-    calib.save(out)
-    eprint(f"calibration for sensor {info.sensor_serial}, boot {calib.boot_counter} → {out}")
+        calibs = calibrate_zones_with({c: m for c, (_, m) in models.items()}, b.robot,
+                                      b.sensor, b.clock, settle_s=settle_s, speed=speed,
+                                      accel=accel, n_frames=n_frames,
+                                      latency_s=b.transport_latency_s(cfg.i2c_khz, min(models)),
+                                      progress=True, say=eprint)
+    for c, calib in calibs.items():
+        path = models[c][0]
+        out = Path((s.get("calibrate.out", flag="out") if c == channel else None)
+                   or calibration_path(path, calib.boot_counter, info.sensor_serial))
+        out.parent.mkdir(parents=True, exist_ok=True)
+        calib.save(out)
+        eprint(f"calibration of channel {c} for sensor {info.sensor_serial}, boot "
+               f"{calib.boot_counter} → {out}")
     return 0

@@ -10,15 +10,18 @@ from pathlib import Path
 from tofprox.commands._common import (Settings, add_config_arg, detection_params, eprint,
                                       load_config, model_calibration, model_channel,
                                       model_path_from, model_sensor_config, sim_options)
-from tofprox.commands._values import nonneg_int, positive_int, require_float, require_int
+from tofprox.commands._values import (channel_list, nonneg_int, positive_int, require_float,
+                                      require_int)
 
-__all__ = ["register", "add_detection_args", "make_detector", "Views"]
+__all__ = ["register", "add_detection_args", "make_detector", "make_processor", "Views"]
 
 _FIELDS = ("Each line: {\"t\": host time (s) of the middle of the frame's capture window, "
            "\"seq\": frame sequence, \"boot_counter\", \"q\": the 6 joint angles (rad) "
            "interpolated at t, \"distance_m\": closest detected object (m) or null, "
            "\"segments\": [{first_bin, last_bin, peak_bin, distance_m}], optional "
-           "\"out_of_range\": true, \"error\": why q or detection is missing}.")
+           "\"out_of_range\": true, \"error\": why q or detection is missing}; with --zones "
+           "one line per measurement, distance_m and segments of the closest zone, plus "
+           "\"channel\": that zone (1..9) or null and \"zones\": {channel: distance_m or null}.")
 
 
 def add_detection_args(p: argparse.ArgumentParser) -> None:
@@ -46,6 +49,11 @@ def add_detection_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--k-of-n", metavar="K/N", default=None,
                    help="temporal filter: report an object only when K of the last N frames "
                         "detected one (adds K-1 frames of latency; e.g. 3/5) [live.k_of_n]")
+    p.add_argument("--zones", type=channel_list, metavar="LIST",
+                   help="detect in several zones and report the closest object and its zone: "
+                        "'all' (zones 1..9) or e.g. '4,5,6'; each needs its model (MODEL.npz "
+                        "and MODEL.zones/, built from a sweep of those channels) and "
+                        "calibration. Default: the model's one zone, as the paper [live.zones]")
     p.add_argument("--max-frames", type=positive_int, help="stop after this many frames")
     add_config_arg(p)
 
@@ -107,6 +115,41 @@ def make_detector(model, calibration, settings: Settings):
     return det if (k, n) == (1, 1) else KOfNDetector(det, k, n)
 
 
+def make_processor(settings: Settings, model, model_path: Path, device, latency_of,
+                   sensor_config=None):
+    """The :class:`~tofprox.live.LiveProcessor` of the model's channel, or with ``--zones``
+    [live.zones] a :class:`~tofprox.live_zones.ZoneProcessor` over the zone models; each with
+    the calibration for ``device``'s serial and boot. ``latency_of(channel)`` gives the
+    transport latency, s, of a channel (the lowest watched one aligns the time);
+    ``sensor_config``: the measurement configuration, checked to stream every zone."""
+    from tofprox.errors import ConfigError
+    from tofprox.live import LiveProcessor
+    from tofprox.live_zones import ZoneProcessor
+    from tofprox.timesync import ClockSync
+    from tofprox.zone_models import load_zone_models
+
+    zones = settings.get("live.zones", flag="zones")
+    if zones is None:
+        channel = model_channel(model, settings)
+        return LiveProcessor(make_detector(model, model_calibration(settings, model, model_path,
+                                                                    device), settings),
+                             channel, expected_boot=device.boot_counter,
+                             sync=ClockSync(latency_s=latency_of(channel)))
+    models = load_zone_models(model_path, model, zones)
+    if sensor_config is not None:
+        unsent = [c for c in models if not sensor_config.channel_mask >> c & 1]
+        if unsent:
+            raise ConfigError(f"the sweep's channel mask 0x{sensor_config.channel_mask:03x} does "
+                              f"not stream zone {', '.join(map(str, unsent))}",
+                              "watch the zones the sweep recorded")
+    detectors = {c: make_detector(m, model_calibration(settings, m, path, device,
+                                                       explicit=path == Path(model_path)),
+                                  settings)
+                 for c, (path, m) in models.items()}
+    return ZoneProcessor(detectors, expected_boot=device.boot_counter,
+                         sync=ClockSync(latency_s=latency_of(min(detectors))))
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "live", help="detect objects live; prints one JSON line per frame",
@@ -128,10 +171,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from tofprox.backends import open_backends
-    from tofprox.live import JointSampler, LiveProcessor, SimJointFeed, run_live
+    from tofprox.live import JointSampler, SimJointFeed, run_live
     from tofprox.method import ReferenceModel
     from tofprox.recording import open_writer
-    from tofprox.timesync import ClockSync
 
     s = Settings(args, load_config(args.config))
     max_frames = s.get("live.max_frames", flag="max_frames")
@@ -145,16 +187,17 @@ def run(args: argparse.Namespace) -> int:
     with open_backends(robot_spec, sensor_spec, **sim_options(s), control=False,
                        connect_timeout_s=timeout_s) as b:
         info = b.sensor.hello()
-        calib = model_calibration(s, model, model_path, info)
         cfg = model_sensor_config(model, s)
-        b.sensor.configure(cfg)
-        channel = model_channel(model, s)
         latency = s.get("live.latency_s")
-        latency = (require_float(latency, "live.latency_s", 0.0) if latency is not None
-                   else float(b.transport_latency_s(cfg.i2c_khz, channel)))
-        proc = LiveProcessor(make_detector(model, calib, s), channel,
-                             expected_boot=info.boot_counter,
-                             sync=ClockSync(latency_s=latency))
+        latency = None if latency is None else require_float(latency, "live.latency_s", 0.0)
+
+        def latency_of(channel: int) -> float:
+            return latency if latency is not None else float(b.transport_latency_s(cfg.i2c_khz,
+                                                                                  channel))
+
+        proc = make_processor(s, model, model_path, info, latency_of, cfg)
+        b.sensor.configure(cfg)
+        latency = proc.sync.latency_s
         views = Views(args, s, model, proc)  # before the writer: a busy port creates no file
         writer = (open_writer(args.record, info, cfg, robot_spec, transport_latency_s=latency,
                               monotonic=b.clock.now) if args.record else None)
@@ -186,7 +229,10 @@ def run(args: argparse.Namespace) -> int:
             if writer:
                 writer.histogram(frame)
 
-        eprint(f"live: model {model_path}, calibration for boot {calib.boot_counter}; Ctrl-C stops")
+        zones = getattr(proc, "channels", None)
+        eprint(f"live: model {model_path}" + (f", zones {', '.join(map(str, zones))} fused"
+                                               if zones else "")
+               + f", calibration for boot {info.boot_counter}; Ctrl-C stops")
         try:
             run_live(b.sensor.histograms(), proc, out=sys.stdout,
                      max_frames=max_frames, before_frame=before,

@@ -7,9 +7,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from tofprox.commands._common import (Settings, eprint, load_config, model_calibration,
-                                      model_channel, model_path_from)
-from tofprox.commands.live import _FIELDS, Views, add_detection_args, make_detector
+from tofprox.commands._common import Settings, eprint, load_config, model_path_from
+from tofprox.commands.live import _FIELDS, Views, add_detection_args, make_processor
 
 __all__ = ["register"]
 
@@ -29,31 +28,34 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from tofprox.errors import ConfigError
     from tofprox.interfaces import ChannelHistogram
-    from tofprox.live import LiveProcessor, run_live
+    from tofprox.live import run_live
     from tofprox.method import ReferenceModel
     from tofprox.recording import open_recording
-    from tofprox.timesync import ClockSync, readout_latency_s
+    from tofprox.timesync import readout_latency_s
 
     s = Settings(args, load_config(args.config))
     model_path = model_path_from(s)
     model = ReferenceModel.load(model_path)
     rec = open_recording(args.file)
-    calib = model_calibration(s, model, model_path, rec.device)
-    channel = model_channel(model, s)
     latency = s.get("live.latency_s")
-    if latency is None:
-        latency = (rec.transport_latency_s if rec.transport_latency_s is not None
-                   else readout_latency_s(rec.config.i2c_khz, channel))
-    proc = LiveProcessor(make_detector(model, calib, s), channel,
-                         expected_boot=rec.device.boot_counter,
-                         sync=ClockSync(latency_s=float(latency)))
+
+    def latency_of(channel: int) -> float:
+        # The recorder's latency is that of the channel it aligned with (the lowest watched).
+        if latency is not None:
+            return float(latency)
+        if rec.transport_latency_s is not None:
+            return float(rec.transport_latency_s)
+        return readout_latency_s(rec.config.i2c_khz, channel)
+
+    proc = make_processor(s, model, model_path, rec.device, latency_of)
     views = Views(args, s, model, proc)
-    seen = {"joints": 0}
+    seen = {"joints": 0, "channels": set()}
 
     def gen():
         # Recorded order: the joint samples before a frame are exactly those live had.
         for ev in rec.events():
             if isinstance(ev, ChannelHistogram):
+                seen["channels"].add(ev.channel)
                 yield ev  # before the first joint sample: a record with "q": null, as live
             else:
                 seen["joints"] += 1
@@ -64,6 +66,13 @@ def run(args: argparse.Namespace) -> int:
                      on_record=views.update)
     finally:
         views.close()
+    zones = getattr(proc, "channels", None)
+    if zones and not n and seen["channels"] and not set(zones) <= seen["channels"]:
+        raise ConfigError(f"{args.file} holds histograms of channel "
+                          f"{', '.join(map(str, sorted(seen['channels'])))} only, not of zone "
+                          f"{', '.join(map(str, sorted(set(zones) - seen['channels'])))}",
+                          "replay without --zones, or record with a model of all zones "
+                          "('tofprox live --zones all --record FILE.mcap')")
     if n and not seen["joints"]:
         raise ConfigError(f"{args.file} holds no joint states, so its measurements cannot be "
                           "matched to a robot pose", "record with a robot: 'tofprox stream "

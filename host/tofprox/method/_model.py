@@ -155,10 +155,13 @@ class ReferenceModel:
 
     @classmethod
     def from_store(cls, store, *, params: DetectionParams | None = None, progress: bool = True,
-                   joint_indices=(3, 4, 5)) -> ReferenceModel:
+                   joint_indices=(3, 4, 5), channel: int | None = None) -> ReferenceModel:
         """Build a model from a capture store (``.meta`` dict and ``.poses()`` iterator).
 
-        The pose with the lowest ``pose_index`` is J_1. ``meta["grid"]`` (if present) gives the
+        ``channel`` (0 = reference, 1..9 = zones): the channel whose histograms are modelled,
+        default the sweep's detection channel; a channel the sweep did not record raises
+        :class:`ConfigError` naming those it did. It is kept as ``metadata["channel"]``, the
+        channel calibration and ``live`` then read. The pose with the lowest ``pose_index`` is J_1. ``meta["grid"]`` (if present) gives the
         joints and the grid; otherwise ``joint_indices`` and scattered interpolation are used. An
         adaptive sweep (``meta["adaptive_sweep"]``) gives the grid's joints and a scattered model.
         Frames are reduced pose by pose, so the store is never held in memory.
@@ -173,8 +176,10 @@ class ReferenceModel:
             grid = None                  # an adaptive sweep stores some of the grid's nodes: scattered
         total = grid.n_poses if grid is not None else None
         rows = []
-        for pose_index, q, hists in tqdm(store.poses(), total=total, disable=not progress,
-                                         desc="building reference model", unit="pose"):
+        poses = store.poses() if channel is None else store.poses(channel)
+        desc = "building reference model" + ("" if channel is None else f" (channel {channel})")
+        for pose_index, q, hists in tqdm(poses, total=total, disable=not progress,
+                                         desc=desc, unit="pose"):
             hists = np.asarray(hists)
             mean, var, scale = pose_statistics(hists, params)
             q = np.asarray(q, dtype=np.float64)
@@ -193,6 +198,9 @@ class ReferenceModel:
                                          "protocol_version", "n_frames", "grid") if k in meta}
         metadata["store_meta"] = meta
         metadata["first_pose_q"] = rows[0][1].tolist()
+        detection = getattr(store, "detection_channel", meta.get("channel"))
+        if channel is not None or detection is not None:
+            metadata["channel"] = int(channel if channel is not None else detection)
         return cls._assemble(Jsel, M, V, joints, params, rows[0][6], Jsel[0], scale, n_frames,
                              grid, metadata)
 
