@@ -169,6 +169,8 @@ class ReferenceModel:
         from tqdm import tqdm
 
         params = params or DetectionParams()
+        if channel is not None and hasattr(store, "recorded_channel"):
+            store.recorded_channel(channel)   # a channel not recorded: named before any work
         meta = dict(store.meta)
         grid = GridSpec.from_dict(meta["grid"]) if meta.get("grid") else None
         joints = grid.joints if grid is not None else tuple(joint_indices)
