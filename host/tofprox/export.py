@@ -47,26 +47,31 @@ def export_store(store_path: str | Path, out: str | Path, progress: bool = False
     with CaptureStore(store_path, readonly=True) as store:
         meta = store.meta
         cfg = SensorConfig(**meta["sensor_config"]) if "sensor_config" in meta else SensorConfig()
-        channel = int(meta.get("channel", 5))
+        channels = store.channels
         seq = 0
         with BagWriter(out, _device(meta), cfg, meta.get("robot"), transport_latency_s=0.0) as w:
             w.device_event("export", {"source": str(store_path), "time_base": "device clock",
                                       "grid": meta.get("grid")}, host_time_s=0.0)
             n = 0
             # In capture order (the serpentine visiting order), not pose-index order: time
-            # must increase through the bag. Holds the store's histograms in memory
-            # (the paper's sweep: 2,304 × 50 × 128 × 4 B ≈ 59 MB).
-            records = sorted((r for r in store.records() if len(r.t_start_us)),
-                             key=lambda r: int(r.t_start_us[0]))
-            for rec in tqdm(records, unit="pose", desc="export", disable=not progress):
+            # must increase through the bag. One pose's histograms (all recorded channels) are
+            # held at a time.
+            order = sorted((int(r.t_start_us[0]), r.pose_index) for r in store.records()
+                           if len(r.t_start_us))
+            for _t, pose_index in tqdm(order, unit="pose", desc="export", disable=not progress):
+                recs = [store.record(pose_index, c) for c in channels]
+                rec = recs[0]
                 q = np.asarray(rec.q_actual, dtype=np.float64)
                 t_a, t_b = rec.t_start_us[0] / 1e6 - 0.01, rec.t_end_us[-1] / 1e6 + 0.01
                 for t in np.append(np.arange(t_a, t_b, 1.0 / JOINT_RATE_HZ), t_b):
                     w.joint(JointState(t=float(t), q=q))
-                for h, t0, t1 in zip(rec.hists, rec.t_start_us, rec.t_end_us):
-                    w.histogram(ChannelHistogram(sensor=0, channel=channel, sequence=seq, t_start_us=int(t0),
-                                  t_end_us=int(t1), host_time_s=t1 / 1e6, first_bin=0,
-                                  counts=h, boot_counter=rec.boot_counter))
+                for k, (t0, t1) in enumerate(zip(rec.t_start_us, rec.t_end_us)):
+                    for r in recs:   # one measurement: every channel, one sequence number
+                        w.histogram(ChannelHistogram(sensor=0, channel=int(r.channel),
+                                                     sequence=seq, t_start_us=int(t0),
+                                                     t_end_us=int(t1), host_time_s=t1 / 1e6,
+                                                     first_bin=0, counts=r.hists[k],
+                                                     boot_counter=rec.boot_counter))
                     seq += 1
                 n += 1
     return n

@@ -377,35 +377,42 @@ class CaptureStore:
 
     def records(self, channel: int | None = None) -> Iterator[PoseRecord]:
         """Every stored pose with its data of ``channel`` (default: the detection channel), in
-        pose-index order.
-
-        Raises :class:`ConfigError` when ``channel`` was not recorded (naming those that were),
-        or naming the first pose whose frames of it are missing, fail their checksum, or hold
-        counts ≥ 2**24 (see :meth:`verify`).
+        pose-index order (:meth:`record` each).
         """
         channel = self.recorded_channel(channel)
-        n = int(self._meta["n_frames"])
-        poses = self._db.execute(
-            "SELECT pose_index, q_target, q_actual, boot_counter FROM poses ORDER BY pose_index"
-        ).fetchall()
-        for pose_index, q_target, q_actual, boot in poses:
-            frame_rows, reason = self._pose_frames(pose_index, n, channel)
-            if reason is not None:
-                raise ConfigError(f"{self.path}: pose {pose_index} {reason}",
-                                  "run the same 'tofprox sweep ... --resume': it removes "
-                                  "damaged poses and captures them again")
-            rows = [(r[8], r[4], r[5]) for r in frame_rows]
-            hists = np.frombuffer(b"".join(r[0] for r in rows), dtype="<u4")
-            yield PoseRecord(
-                pose_index=pose_index,
-                q_target=self._joint_angles(pose_index, "q_target", q_target),
-                q_actual=self._joint_angles(pose_index, "q_actual", q_actual),
-                boot_counter=boot,
-                hists=hists.reshape(len(rows), N_BINS).astype(np.uint32),
-                t_start_us=np.array([r[1] for r in rows], dtype=np.int64),
-                t_end_us=np.array([r[2] for r in rows], dtype=np.int64),
-                channel=channel,
-            )
+        for (pose_index,) in self._db.execute(
+                "SELECT pose_index FROM poses ORDER BY pose_index").fetchall():
+            yield self.record(pose_index, channel)
+
+    def record(self, pose_index: int, channel: int | None = None) -> PoseRecord:
+        """One stored pose with its data of ``channel`` (default: the detection channel).
+
+        Raises :class:`ConfigError` when the pose is not stored, when ``channel`` was not
+        recorded (naming those that were), or when the pose's frames of it are missing, fail
+        their checksum, or hold counts ≥ 2**24 (see :meth:`verify`).
+        """
+        channel = self.recorded_channel(channel)
+        row = self._db.execute("SELECT q_target, q_actual, boot_counter FROM poses WHERE "
+                               "pose_index = ?", (pose_index,)).fetchone()
+        if row is None:
+            raise ConfigError(f"{self.path}: pose {pose_index} is not stored")
+        q_target, q_actual, boot = row
+        frame_rows, reason = self._pose_frames(pose_index, int(self._meta["n_frames"]), channel)
+        if reason is not None:
+            raise ConfigError(f"{self.path}: pose {pose_index} {reason}",
+                              "run the same 'tofprox sweep ... --resume': it removes "
+                              "damaged poses and captures them again")
+        hists = np.frombuffer(b"".join(r[8] for r in frame_rows), dtype="<u4")
+        return PoseRecord(
+            pose_index=pose_index,
+            q_target=self._joint_angles(pose_index, "q_target", q_target),
+            q_actual=self._joint_angles(pose_index, "q_actual", q_actual),
+            boot_counter=boot,
+            hists=hists.reshape(len(frame_rows), N_BINS).astype(np.uint32),
+            t_start_us=np.array([r[4] for r in frame_rows], dtype=np.int64),
+            t_end_us=np.array([r[5] for r in frame_rows], dtype=np.int64),
+            channel=channel,
+        )
 
     def _joint_angles(self, pose_index: int, column: str, text: str) -> np.ndarray:
         """A pose row's stored joint angles (rad, shape (6,)); damage is named, not raised raw."""

@@ -269,3 +269,21 @@ def test_zones_without_models_are_named(swept, tmp_path, capsys):
     assert main(["live", "--config", str(cfg), "--zones", "all", "--max-frames", "2"]) == 1
     err = capsys.readouterr().err
     assert "no model of zone 1, 2, 3, 4, 6, 7, 8, 9" in err and "zones with a model: 5" in err
+
+
+def test_export_writes_every_recorded_channel(swept, tmp_path):
+    from tofprox.recording import read_recording
+
+    bag = tmp_path / "sweep.mcap"
+    assert main(["export", str(swept["store"]), "-o", str(bag), "--no-progress"]) == 0
+    frames = read_recording(bag).histograms
+    assert len(frames) == 27 * N_FRAMES * 9
+    by_seq = {}
+    for f in frames:
+        by_seq.setdefault(f.sequence, {})[f.channel] = f.histogram()
+    assert all(set(h) == set(ZONES) for h in by_seq.values())
+    q, raw = _raw(swept["store"], 7)
+    exported = np.stack([by_seq[s][7] for s in sorted(by_seq)])
+    # the same histograms (capture order, not pose order: compare as sets of rows)
+    assert sorted(map(bytes, exported.astype("<u4"))) == \
+        sorted(map(bytes, raw.reshape(-1, 128).astype("<u4")))

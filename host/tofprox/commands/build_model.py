@@ -65,14 +65,15 @@ def run(args: argparse.Namespace) -> int:
         for c in wanted:
             store.recorded_channel(c)   # refuses a channel the sweep did not record, by name
         main = store.detection_channel if store.detection_channel in wanted else wanted[0]
-        outs = {c: out if c == main else zone_model_path(out, c) for c in wanted}
+        outs = {main: out} | {c: zone_model_path(out, c) for c in wanted if c != main}
         for path in outs.values():
             if path.exists() and s.get("model.out", flag="out") is None:
                 raise ConfigError(f"{path} already exists (a model someone may need)",
                                   "pass -o NEW.npz, or delete the old model first")
         for c, path in outs.items():
             model = ReferenceModel.from_store(store, channel=c)
-            path.parent.mkdir(parents=True, exist_ok=True)
+            if path != out:
+                path.parent.mkdir(exist_ok=True)   # MODEL.zones/ beside the model
             model.save(path)
             eprint(f"model: channel {c}, {n} poses from {store_path} → {path}")
     return 0

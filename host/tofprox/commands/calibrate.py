@@ -93,6 +93,6 @@ def run(args: argparse.Namespace) -> int:
                    or calibration_path(path, calib.boot_counter, info.sensor_serial))
         out.parent.mkdir(parents=True, exist_ok=True)
         calib.save(out)
-        eprint(f"calibration of channel {c} for sensor {info.sensor_serial}, boot "
-               f"{calib.boot_counter} → {out}")
+        eprint(f"calibration for sensor {info.sensor_serial}, boot {calib.boot_counter}, "
+               f"channel {c} → {out}")
     return 0
