@@ -41,7 +41,6 @@ from __future__ import annotations
 
 import json
 import sqlite3
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterator, Sequence
 
@@ -49,7 +48,8 @@ import numpy as np
 
 from tofprox.errors import ConfigError
 from tofprox.interfaces import N_BINS, ChannelHistogram
-from tofprox.store_channels import by_channel, check_channels, resolve_channel
+from tofprox.store_records import (PoseRecord, by_channel, check_channels, frame_counts128,
+                                   resolve_channel)
 from tofprox.store_integrity import (MAX_COUNT, StoreProblem, frame_crc, migrate_1_to_2,
                                      migrate_2_to_3, pose_problem, rollback)
 
@@ -87,46 +87,6 @@ CREATE TABLE IF NOT EXISTS frames (
 
 _REQUIRED_META = ("grid", "sensor_id", "boot_counter", "firmware_version", "protocol_version",
                   "n_frames")
-
-
-@dataclass(frozen=True)
-class PoseRecord:
-    """Everything stored for one pose.
-
-    Attributes
-    ----------
-    pose_index:
-        Index of the pose in the sweep plan (row-major over the grid, not the visiting order).
-    q_target:
-        Commanded joint angles, shape ``(6,)``, rad (the grid node).
-    q_actual:
-        Measured joint angles after settling, shape ``(6,)``, rad.
-    boot_counter:
-        Device boot counter while this pose was captured.
-    hists:
-        ``(n_frames, 128)`` uint32 histograms of one channel (the one asked for; by default the
-        detection channel).
-    t_start_us, t_end_us:
-        ``(n_frames,)`` int64 device capture windows, µs.
-    """
-
-    pose_index: int
-    q_target: np.ndarray
-    q_actual: np.ndarray
-    boot_counter: int
-    hists: np.ndarray
-    t_start_us: np.ndarray
-    t_end_us: np.ndarray
-    channel: int | None = None
-
-
-def _frame_counts128(frame: ChannelHistogram) -> bytes:
-    full = np.zeros(N_BINS, dtype="<u4")
-    end = frame.first_bin + len(frame.counts)
-    if frame.first_bin < 0 or end > N_BINS:
-        raise ConfigError(f"frame covers bins {frame.first_bin}..{end - 1}, outside 0..127")
-    full[frame.first_bin:end] = np.asarray(frame.counts, dtype=np.uint32)
-    return full.tobytes()
 
 
 class CaptureStore:
@@ -221,6 +181,8 @@ class CaptureStore:
         missing = [k for k in _REQUIRED_META if k not in meta]
         if missing:
             raise ConfigError(f"capture store metadata lacks {missing}")
+        if "channels" not in meta and isinstance(meta.get("channel"), int):
+            meta = dict(meta, channels=[meta["channel"]])   # one channel, named as such
         if "channels" in meta:
             check_channels(meta["channels"], meta.get("channel"))
         if path.exists():
@@ -462,7 +424,7 @@ class CaptureStore:
             for i, f in enumerate(group):
                 row = (int(pose_index), i, int(f.channel), int(f.sequence), int(f.t_start_us),
                        int(f.t_end_us), float(f.host_time_s), int(f.boot_counter),
-                       _frame_counts128(f))
+                       frame_counts128(f))
                 rows.append(row + (frame_crc(*row),))
         db = self._db
         db.execute("BEGIN IMMEDIATE")

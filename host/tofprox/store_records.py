@@ -1,16 +1,61 @@
 # SPDX-License-Identifier: MIT
-"""The channels of a capture store's poses: which may be recorded, and one pose's histograms
-grouped by channel with ``n_frames`` of each checked (:meth:`CaptureStore.add_pose`)."""
+"""What a capture store holds per pose: :class:`PoseRecord` (one channel's frames of a pose, as
+read back), the rows written, and the channels: which may be recorded, and one pose's
+histograms grouped by channel with ``n_frames`` of each checked (:meth:`CaptureStore.add_pose`)."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
 
-from tofprox.errors import ConfigError
-from tofprox.interfaces import ChannelHistogram
+import numpy as np
 
-__all__ = ["check_channels", "by_channel", "resolve_channel"]
+from tofprox.errors import ConfigError
+from tofprox.interfaces import N_BINS, ChannelHistogram
+
+__all__ = ["PoseRecord", "frame_counts128", "check_channels", "by_channel", "resolve_channel"]
+
+
+@dataclass(frozen=True)
+class PoseRecord:
+    """Everything stored for one pose.
+
+    Attributes
+    ----------
+    pose_index:
+        Index of the pose in the sweep plan (row-major over the grid, not the visiting order).
+    q_target:
+        Commanded joint angles, shape ``(6,)``, rad (the grid node).
+    q_actual:
+        Measured joint angles after settling, shape ``(6,)``, rad.
+    boot_counter:
+        Device boot counter while this pose was captured.
+    hists:
+        ``(n_frames, 128)`` uint32 histograms of one channel (the one asked for; by default the
+        detection channel).
+    t_start_us, t_end_us:
+        ``(n_frames,)`` int64 device capture windows, µs.
+    """
+
+    pose_index: int
+    q_target: np.ndarray
+    q_actual: np.ndarray
+    boot_counter: int
+    hists: np.ndarray
+    t_start_us: np.ndarray
+    t_end_us: np.ndarray
+    channel: int | None = None
+
+
+def frame_counts128(frame: ChannelHistogram) -> bytes:
+    """The 128-bin little-endian uint32 counts of a histogram (zeros where not transferred)."""
+    full = np.zeros(N_BINS, dtype="<u4")
+    end = frame.first_bin + len(frame.counts)
+    if frame.first_bin < 0 or end > N_BINS:
+        raise ConfigError(f"frame covers bins {frame.first_bin}..{end - 1}, outside 0..127")
+    full[frame.first_bin:end] = np.asarray(frame.counts, dtype=np.uint32)
+    return full.tobytes()
 
 
 def check_channels(channels: Any, detection: Any) -> None:
