@@ -50,8 +50,8 @@ from tofprox.errors import ConfigError
 from tofprox.interfaces import N_BINS, ChannelHistogram
 from tofprox.store_records import (PoseRecord, by_channel, check_channels, frame_counts128,
                                    resolve_channel)
-from tofprox.store_integrity import (MAX_COUNT, StoreProblem, frame_crc, migrate_1_to_2,
-                                     migrate_2_to_3, pose_problem, rollback)
+from tofprox.store_integrity import (MAX_COUNT, StoreProblem, frame_crc, frames_table,
+                                     migrate_1_to_2, migrate_2_to_3, pose_problem, rollback)
 
 __all__ = ["CaptureStore", "PoseRecord", "StoreProblem", "STORE_SCHEMA_VERSION", "MAX_COUNT"]
 
@@ -70,20 +70,7 @@ CREATE TABLE IF NOT EXISTS poses (
     t_host REAL NOT NULL,
     n_frames INTEGER NOT NULL
 );
-CREATE TABLE IF NOT EXISTS frames (
-    pose_index INTEGER NOT NULL REFERENCES poses(pose_index),
-    frame_index INTEGER NOT NULL,
-    channel INTEGER NOT NULL,
-    sequence INTEGER NOT NULL,
-    t_start_us INTEGER NOT NULL,
-    t_end_us INTEGER NOT NULL,
-    host_time_s REAL NOT NULL,
-    boot_counter INTEGER NOT NULL,
-    counts BLOB NOT NULL,
-    crc32 INTEGER,
-    PRIMARY KEY (pose_index, channel, frame_index)
-);
-"""
+""" + frames_table() + ";\n"
 
 _REQUIRED_META = ("grid", "sensor_id", "boot_counter", "firmware_version", "protocol_version",
                   "n_frames")

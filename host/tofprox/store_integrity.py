@@ -19,7 +19,7 @@ import numpy as np
 from tofprox.interfaces import N_BINS
 
 __all__ = ["MAX_COUNT", "StoreProblem", "frame_crc", "pose_problem", "migrate_1_to_2", "migrate_2_to_3",
-           "rollback"]
+           "frames_table", "rollback"]
 
 #: The TMF8820's histogram bins are 24-bit counters: a larger stored value is damage.
 MAX_COUNT = (1 << 24) - 1
@@ -106,8 +106,9 @@ def migrate_1_to_2(db: sqlite3.Connection, version: int) -> None:
     db.execute("COMMIT")
 
 
-_FRAMES_V3 = """
-CREATE TABLE frames_v3 (
+def frames_table(name: str = "frames") -> str:
+    """``CREATE TABLE`` of the frames table (schema 3: keyed by pose, channel, frame)."""
+    return f"""CREATE TABLE IF NOT EXISTS {name} (
     pose_index INTEGER NOT NULL REFERENCES poses(pose_index),
     frame_index INTEGER NOT NULL,
     channel INTEGER NOT NULL,
@@ -120,6 +121,8 @@ CREATE TABLE frames_v3 (
     crc32 INTEGER,
     PRIMARY KEY (pose_index, channel, frame_index)
 )"""
+
+
 _COLUMNS = ("pose_index, frame_index, channel, sequence, t_start_us, t_end_us, host_time_s, "
             "boot_counter, counts, crc32")
 
@@ -133,7 +136,7 @@ def migrate_2_to_3(db: sqlite3.Connection, version: int, migrated_from: int) -> 
     """
     db.execute("BEGIN IMMEDIATE")
     try:
-        db.execute(_FRAMES_V3)
+        db.execute(frames_table("frames_v3"))
         db.execute(f"INSERT INTO frames_v3 ({_COLUMNS}) SELECT {_COLUMNS} FROM frames")
         db.execute("DROP TABLE frames")
         db.execute("ALTER TABLE frames_v3 RENAME TO frames")

@@ -1,42 +1,21 @@
 # SPDX-License-Identifier: MIT
 """Crash-resume: SIGKILL a sweep mid-run, resume it; every pose exactly once with all frames."""
 
-import os
-import signal
 import sqlite3
-import subprocess
-import sys
-import time
 
 import numpy as np
 
 from tofprox.cli import main
 from tofprox.store import CaptureStore
 
-
-def _count(path):
-    try:
-        db = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=1)
-        n = db.execute("SELECT COUNT(*) FROM poses").fetchone()[0]
-        db.close()
-        return n
-    except sqlite3.Error:
-        return 0
+from host_support import sweep_killed
 
 
 def test_sigkill_then_resume(tmp_path, small_config):
     # 5 x 5 x 4 = 100 poses of 6 frames
     cfg = small_config(start=(-150, -90, -60), stop=(-30, 30, 30), step=(30, 30, 30), n_frames=6)
     out = tmp_path / "ref.sqlite"
-    proc = subprocess.Popen([sys.executable, "-m", "tofprox", "sweep", "--config", str(cfg),
-                             "-o", str(out), "--no-progress"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 60
-    while _count(out) < 10 and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.02)
-    assert proc.poll() is None, "sweep finished before it could be killed; enlarge the grid"
-    os.kill(proc.pid, signal.SIGKILL)
-    proc.wait(10)
+    sweep_killed(cfg, out, after_poses=10)
     db = sqlite3.connect(out)
     assert db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
     orphans = db.execute("SELECT COUNT(*) FROM frames WHERE pose_index NOT IN "

@@ -8,12 +8,7 @@ reaches is read from the simulated sensor's noise-free mean histograms with and 
 object, and its distance from the object's placement on the link."""
 
 import json
-import os
-import signal
 import sqlite3
-import subprocess
-import sys
-import time
 
 import numpy as np
 import pytest
@@ -22,66 +17,23 @@ from tofprox.cli import main
 from tofprox.method import ReferenceModel
 from tofprox.store import CaptureStore
 
+from host_support import sim_live_config, sim_sweep_config, stored_poses, sweep_killed
+
 ZONES = list(range(1, 10))
 N_FRAMES = 4
 # 3 x 3 x 3 poses around the simulator's base pose; no [sweep].channels: all nine zones.
-SWEEP = """
-[robot]
-spec = "sim"
-[sensor]
-spec = "sim"
-[grid]
-joints = [4, 5, 6]
-start_deg = [-120, -60, -30]
-stop_deg = [-60, 0, 30]
-step_deg = [30, 30, 30]
-base_deg = [0, -90, 90, -90, -45, 0]
-[envelope]
-min_deg = [-10, -100, 80, -185, -155, -95]
-max_deg = [10, -80, 100, -10, 80, 80]
-max_speed = 3.0
-max_accel = 6.0
-[sweep]
-n_frames = {n}
-settle_s = 0.2
-speed = 3.0
-accel = 6.0
-"""
+SWEEP = sim_sweep_config((-120, -60, -30), (-60, 0, 30), (30, 30, 30), N_FRAMES, channels=None)
 POSE_DEG = [0, -90, 90, -90, -30, 0]         # a node of the grid (q4 -90, q5 -30, q6 0)
 # A hand 12 cm along the forearm, 6 cm above the tube: it is seen by an edge column of the 3x3
 # map, not by the centre zone 5 the paper watches (asserted from the rendering below).
 HAND = {"kind": "hand", "distance_m": 0.12, "proximity_m": 0.06, "lateral_m": 0.0}
-LIVE = """
-[robot]
-spec = "sim"
-[sensor]
-spec = "sim"
-[live]
-model = "{model}"
-[calibrate]
-n_frames = 20
-settle_s = 0.5
-speed = 1.0
-accel = 1.0
-[envelope]
-min_deg = [-10, -100, 80, -185, -155, -95]
-max_deg = [10, -80, 100, -10, 80, 80]
-max_speed = 3.0
-max_accel = 6.0
-[sim]
-pose_deg = {pose}
-{objects}
-"""
+HAND_TOML = ('objects = [{ kind = "hand", distance_m = 0.12, proximity_m = 0.06, '
+             'lateral_m = 0.0 }]')
 
 
-def _poses(path):
-    try:
-        db = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=1)
-        n = db.execute("SELECT COUNT(*) FROM poses").fetchone()[0]
-        db.close()
-        return n
-    except sqlite3.Error:
-        return 0
+def live_text(model, objects=""):
+    """Calibrate + live on the simulator, the arm held at :data:`POSE_DEG`."""
+    return sim_live_config(model, n_frames=20, sim=f"pose_deg = {POSE_DEG}\n{objects}\n")
 
 
 def _raw(path, channel):
@@ -122,18 +74,10 @@ def swept(tmp_path_factory):
     """A nine-zone sweep SIGKILLed after a few poses and resumed; models and calibrations."""
     d = tmp_path_factory.mktemp("zones")
     cfg = d / "sweep.toml"
-    cfg.write_text(SWEEP.format(n=N_FRAMES))
+    cfg.write_text(SWEEP)
     store, model = d / "ref.sqlite", d / "ref.npz"
-    proc = subprocess.Popen([sys.executable, "-m", "tofprox", "sweep", "--config", str(cfg),
-                             "-o", str(store), "--no-progress"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 90
-    while _poses(store) < 4 and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.02)
-    assert proc.poll() is None, "the sweep finished before it could be killed"
-    os.kill(proc.pid, signal.SIGKILL)
-    proc.wait(10)
-    killed_at = _poses(store)
+    sweep_killed(cfg, store, after_poses=4)
+    killed_at = stored_poses(store)
     with CaptureStore(store, readonly=True) as st:
         before = {c: {i: h.copy() for i, _, h in st.poses(c)} for c in (1, 5, 9)}
     assert main(["sweep", "--config", str(cfg), "-o", str(store), "--resume", "--channels", "5",
@@ -142,7 +86,7 @@ def swept(tmp_path_factory):
                  "--no-progress"]) == 0
     assert main(["build-model", str(store), "-o", str(model)]) == 0
     live_cfg = d / "calibrate.toml"
-    live_cfg.write_text(LIVE.format(model=model, pose=POSE_DEG, objects=""))
+    live_cfg.write_text(live_text(model))
     assert main(["calibrate", "--config", str(live_cfg)]) == 0
     return {"dir": d, "cfg": cfg, "store": store, "model": model, "before": before,
             "killed_at": killed_at}
@@ -210,7 +154,7 @@ def test_calibrate_writes_one_calibration_per_zone_from_the_same_frames(swept):
 
 def _live(swept, tmp_path, capsys, objects, args):
     cfg = tmp_path / "live.toml"
-    cfg.write_text(LIVE.format(model=swept["model"], pose=POSE_DEG, objects=objects))
+    cfg.write_text(live_text(swept["model"], objects))
     capsys.readouterr()
     assert main(["live", "--config", str(cfg), *args]) == 0
     return cfg, [json.loads(x) for x in capsys.readouterr().out.splitlines()]
@@ -221,9 +165,7 @@ def test_live_fused_reports_the_object_in_its_off_centre_zone_and_replays(swept,
     seen, truth = truth_zones(HAND, POSE_DEG)
     assert 5 not in seen and seen                          # off-centre: the paper's zone is blind
     rec = tmp_path / "hand.mcap"
-    objects = ("objects = [{ kind = \"hand\", distance_m = 0.12, proximity_m = 0.06, "
-               "lateral_m = 0.0 }]")
-    cfg, lines = _live(swept, tmp_path, capsys, objects,
+    cfg, lines = _live(swept, tmp_path, capsys, HAND_TOML,
                        ["--zones", "all", "--max-frames", "12", "--record", str(rec)])
     assert len(lines) == 12
     hits = [r for r in lines if r["distance_m"] is not None]
@@ -264,7 +206,7 @@ def test_zones_without_models_are_named(swept, tmp_path, capsys):
     single = tmp_path / "one.npz"
     assert main(["build-model", str(swept["store"]), "-o", str(single), "--channels", "5"]) == 0
     cfg = tmp_path / "live.toml"
-    cfg.write_text(LIVE.format(model=single, pose=POSE_DEG, objects=""))
+    cfg.write_text(live_text(single))
     capsys.readouterr()
     assert main(["live", "--config", str(cfg), "--zones", "all", "--max-frames", "2"]) == 1
     err = capsys.readouterr().err
