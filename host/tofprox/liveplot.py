@@ -138,7 +138,7 @@ class PlotFile:
         last = self.processor.last
         if last is not None and last[1] is not None and last[2] is not None:
             if d is not None or self.shown is None or self.shown[1].get("distance_m") is None:
-                self.shown = (last, record)
+                self.shown = (last, record, self.processor.detector)  # the zone's, with --zones
 
     def close(self) -> None:
         import matplotlib
@@ -155,8 +155,8 @@ class PlotFile:
         ax.set_title(f"{np.count_nonzero(~np.isnan(self.d))} of {len(self.d)} measurements "
                      "with an object")
         if self.shown is not None:
-            (hist, q, det), rec = self.shown
-            draw_frame(axes[1], self.model, self.processor.detector, hist, q, det)
+            (hist, q, det), rec, detector = self.shown
+            draw_frame(axes[1], self.model, detector, hist, q, det)
             axes[1].set_title(f"seq {rec['seq']}")
         fig.tight_layout()
         fig.savefig(self.path, dpi=100)

@@ -166,8 +166,10 @@ def test_live_fused_reports_the_object_in_its_off_centre_zone_and_replays(swept,
     assert 5 not in seen and seen                          # off-centre: the paper's zone is blind
     rec = tmp_path / "hand.mcap"
     cfg, lines = _live(swept, tmp_path, capsys, HAND_TOML,
-                       ["--zones", "all", "--max-frames", "12", "--record", str(rec)])
+                       ["--zones", "all", "--max-frames", "12", "--record", str(rec),
+                        "--plot-out", str(tmp_path / "zones.png")])
     assert len(lines) == 12
+    assert (tmp_path / "zones.png").stat().st_size > 10_000   # the closest zone's frame, drawn
     hits = [r for r in lines if r["distance_m"] is not None]
     assert len(hits) >= 11
     for r in hits:

@@ -64,7 +64,7 @@ def sensor_config(settings: Settings, channels=None) -> SensorConfig:
     channel = int(settings.get("sensor.channel", 5, flag="channel"))
     need = sorted(set(channels) if channels else {channel})
     mask = int(s.get("channel_mask", sum(1 << c for c in need)))
-    left_out = [c for c in need if not mask >> c & 1]
+    left_out = [c for c in need if not mask >> c & 1] if channels else []
     if left_out:
         raise ConfigError(f"[sensor].channel_mask 0x{mask:03x} does not select channel "
                           f"{', '.join(map(str, left_out))}, which the sweep records",
