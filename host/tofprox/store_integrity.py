@@ -18,8 +18,8 @@ import numpy as np
 
 from tofprox.interfaces import N_BINS
 
-__all__ = ["MAX_COUNT", "StoreProblem", "frame_crc", "pose_problem", "migrate_1_to_2", "migrate_2_to_3",
-           "frames_table", "rollback"]
+__all__ = ["MAX_COUNT", "StoreProblem", "frame_crc", "pose_problem", "migrate_1_to_2",
+           "migrate_2_to_3", "frames_table", "rollback"]
 
 #: The TMF8820's histogram bins are 24-bit counters: a larger stored value is damage.
 MAX_COUNT = (1 << 24) - 1

@@ -425,8 +425,9 @@ def run_sweep(plan: SweepPlan, robot: Robot, sensor: Sensor, store, clock: Clock
     The plan is checked against the envelope (including the robot's current position) before
     any motion. ``latency_s`` is the fixed delay from a frame's ``t_end_us`` to its reception
     (see :class:`ClockSync`) of the lowest recorded channel; it keeps frames that started
-    before settling from passing as settled. ``total`` is the progress bar's whole (default: the grid's poses; an adaptive sweep
-    passes its budget). Returns the number of poses captured in this run.
+    before settling from passing as settled. ``total`` is the progress bar's whole (default: the
+    grid's poses; an adaptive sweep passes its budget). The store must record the settings'
+    channels. Returns the number of poses captured in this run.
     """
     from tqdm import tqdm
 

@@ -64,7 +64,8 @@ def test_a_pose_of_nine_channels_round_trips_per_channel(tmp_path):
 
 def test_add_pose_refuses_a_pose_missing_a_channel_or_a_frame(tmp_path):
     st = CaptureStore.create(tmp_path / "s.sqlite", dict(META, channels=[4, 5, 6]))
-    with pytest.raises(ConfigError, match=r"channels \[4, 5\], the sweep records channels \[4, 5, 6\]"):
+    with pytest.raises(ConfigError,
+                       match=r"channels \[4, 5\], the sweep records channels \[4, 5, 6\]"):
         st.add_pose(0, np.zeros(6), np.zeros(6), measurements([4, 5], 3), 0.0)
     with pytest.raises(ConfigError, match="2 frames of channel 6, the sweep takes 3"):
         st.add_pose(0, np.zeros(6), np.zeros(6), measurements([4, 5, 6], 3)[:-1], 0.0)
@@ -122,7 +123,8 @@ def test_a_schema_2_single_channel_store_reads_and_migrates(tmp_path):
         assert st.meta["schema_version"] == 2 and st.channels == (5,)
         before = [h.copy() for _, _, h in st.poses()]
         assert st.verify() == [] and len(before) == 2
-        with pytest.raises(ConfigError, match="did not record channel 3: its sweep recorded channel 5\n"):
+        with pytest.raises(ConfigError,
+                           match="did not record channel 3: its sweep recorded channel 5\n"):
             next(st.records(3))
         model = ReferenceModel.from_store(st, progress=False)
         assert model.metadata["channel"] == 5

@@ -161,9 +161,9 @@ class ReferenceModel:
         ``channel`` (0 = reference, 1..9 = zones): the channel whose histograms are modelled,
         default the sweep's detection channel; a channel the sweep did not record raises
         :class:`ConfigError` naming those it did. It is kept as ``metadata["channel"]``, the
-        channel calibration and ``live`` then read. The pose with the lowest ``pose_index`` is J_1. ``meta["grid"]`` (if present) gives the
-        joints and the grid; otherwise ``joint_indices`` and scattered interpolation are used. An
-        adaptive sweep (``meta["adaptive_sweep"]``) gives the grid's joints and a scattered model.
+        channel calibration and ``live`` then read. The pose with the lowest ``pose_index`` is
+        J_1. ``meta["grid"]`` (if present) gives the joints and the grid; otherwise
+        ``joint_indices`` and scattered interpolation are used. An adaptive sweep (``meta["adaptive_sweep"]``) gives the grid's joints and a scattered model.
         Frames are reduced pose by pose, so the store is never held in memory.
         """
         from tqdm import tqdm
