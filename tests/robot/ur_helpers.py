@@ -70,12 +70,14 @@ def sweep_args(host: str, out: Path, *extra: str) -> list[str]:
 
 
 def stored_poses(path: Path) -> dict[int, int]:
-    """{pose index: number of frames stored for it} of a capture store (read with sqlite3)."""
+    """{pose index: number of frames (measurements) stored for it} of a capture store (read
+    with sqlite3); a sweep of several channels stores one histogram per channel per frame."""
     import sqlite3
 
     con = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
     try:
-        rows = con.execute("SELECT p.pose_index, COUNT(f.frame_index) FROM poses p LEFT JOIN "
+        rows = con.execute("SELECT p.pose_index, COUNT(DISTINCT f.frame_index) FROM poses p "
+                           "LEFT JOIN "
                            "frames f ON f.pose_index = p.pose_index GROUP BY p.pose_index")
         return {int(i): int(n) for i, n in rows}
     finally:
