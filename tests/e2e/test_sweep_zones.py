@@ -188,6 +188,20 @@ def test_live_fused_reports_the_object_in_its_off_centre_zone_and_replays(swept,
     replayed = [json.loads(x) for x in capsys.readouterr().out.splitlines()]
     assert [(r["distance_m"], r["channel"]) for r in replayed] == \
         [(r["distance_m"], r["channel"]) for r in lines]
+    # a recording of one zone cannot be replayed over nine: refused, naming what it holds
+    from tofprox.interfaces import ChannelHistogram
+    from tofprox.recording import RecordingWriter, open_recording
+
+    src, one = open_recording(rec), tmp_path / "one-zone.jsonl"
+    with RecordingWriter(one, src.device, src.config, src.robot, src.transport_latency_s) as w:
+        for ev in src.events():
+            if not isinstance(ev, ChannelHistogram):
+                w.joint(ev)
+            elif ev.channel == 5:
+                w.histogram(ev)
+    assert main(["replay", str(one), "--model", str(swept["model"]), "--zones", "all"]) == 1
+    assert "holds histograms of channel 5 only, not of zone 1, 2, 3, 4, 6, 7, 8, 9" in \
+        capsys.readouterr().err
     # tofprox's detector, fused the same way, finds it in the same zones
     assert main(["replay", str(rec), "--model", str(swept["model"]), "--zones", "all",
                  "--method", "tofprox"]) == 0
