@@ -25,6 +25,7 @@ def frame_view(model: Any, detector: Any, hist: np.ndarray, q: np.ndarray, detec
     (calibrated, ambient-removed, normalised histogram), ``mu``, ``sigma`` (√ of the variance
     the detector uses, floor included), ``flagged`` (p < t), ``distance_m`` and ``bin_to_m``.
     """
+    model = getattr(detector, "model", model)  # the zone's own model when several are watched
     p, h, inside = detector.likelihood(hist, q)
     p, h = p[0], h[0]
     base = getattr(detector.params, "base", detector.params)  # tofprox's detector: TofproxParams
@@ -137,7 +138,7 @@ class PlotFile:
         last = self.processor.last
         if last is not None and last[1] is not None and last[2] is not None:
             if d is not None or self.shown is None or self.shown[1].get("distance_m") is None:
-                self.shown = (last, record)
+                self.shown = (last, record, self.processor.detector)  # the zone's, with --zones
 
     def close(self) -> None:
         import matplotlib
@@ -154,8 +155,8 @@ class PlotFile:
         ax.set_title(f"{np.count_nonzero(~np.isnan(self.d))} of {len(self.d)} measurements "
                      "with an object")
         if self.shown is not None:
-            (hist, q, det), rec = self.shown
-            draw_frame(axes[1], self.model, self.processor.detector, hist, q, det)
+            (hist, q, det), rec, detector = self.shown
+            draw_frame(axes[1], self.model, detector, hist, q, det)
             axes[1].set_title(f"seq {rec['seq']}")
         fig.tight_layout()
         fig.savefig(self.path, dpi=100)

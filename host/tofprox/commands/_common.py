@@ -52,11 +52,24 @@ def _deg_list(section: dict, key: str, n: int | None, where: str) -> list[float]
     return [math.radians(float(x)) for x in value]
 
 
-def sensor_config(settings: Settings) -> SensorConfig:
-    """The :class:`SensorConfig` from ``[sensor]`` (defaults: the paper's setup)."""
+def sensor_config(settings: Settings, channels=None) -> SensorConfig:
+    """The :class:`SensorConfig` from ``[sensor]`` (defaults: the paper's setup).
+
+    ``channels``: the channels that must be streamed (a sweep's recorded channels); the default
+    channel mask selects exactly them (else the detection channel), and an explicit
+    ``[sensor].channel_mask`` that leaves one out is refused.
+    """
     s = settings.section("sensor")
     d = SensorConfig()
     channel = int(settings.get("sensor.channel", 5, flag="channel"))
+    need = sorted(set(channels) if channels else {channel})
+    mask = int(s.get("channel_mask", sum(1 << c for c in need)))
+    left_out = [c for c in need if not mask >> c & 1] if channels else []
+    if left_out:
+        raise ConfigError(f"[sensor].channel_mask 0x{mask:03x} does not select channel "
+                          f"{', '.join(map(str, left_out))}, which the sweep records",
+                          "remove channel_mask (it then selects the recorded channels) or add "
+                          "those bits")
     try:
         return SensorConfig(period_ms=int(s.get("period_ms", d.period_ms)),
                             kilo_iterations=int(s.get("kilo_iterations", d.kilo_iterations)),
@@ -64,7 +77,7 @@ def sensor_config(settings: Settings) -> SensorConfig:
                             short_range=bool(s.get("short_range", d.short_range)),
                             first_bin=int(s.get("first_bin", d.first_bin)),
                             last_bin=int(s.get("last_bin", d.last_bin)),
-                            channel_mask=int(s.get("channel_mask", 1 << channel)),
+                            channel_mask=mask,
                             i2c_khz=int(s.get("i2c_khz", d.i2c_khz)))
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"config: bad value in [sensor]: {exc}") from exc
@@ -113,12 +126,16 @@ def grid_from(settings: Settings):
 
 
 def sweep_settings_from(settings: Settings):
-    """The :class:`tofprox.sweep.SweepSettings` from ``[sweep]`` and ``[sensor].channel``."""
+    """The :class:`tofprox.sweep.SweepSettings` from ``[sweep]`` and ``[sensor].channel``.
+
+    The channels recorded are ``--channels`` / ``[sweep].channels``, by default all nine zones
+    (one sweep, a model per zone; the detection channel is one of them).
+    """
     from tofprox.sweep import SweepSettings
 
     s = settings.section("sweep")
     d = SweepSettings()
-    from tofprox.commands._values import MAX_FRAMES, require_float, require_int
+    from tofprox.commands._values import MAX_FRAMES, ZONES, require_float, require_int
 
     return SweepSettings(
         speed=require_float(s.get("speed", d.speed), "sweep.speed", 0.0, lo_open=True),
@@ -131,7 +148,8 @@ def sweep_settings_from(settings: Settings):
         frame_rate_hz=require_float(s.get("frame_rate_hz", d.frame_rate_hz),
                                     "sweep.frame_rate_hz", 0.0, lo_open=True),
         position_tol=require_float(s.get("position_tol", d.position_tol), "sweep.position_tol",
-                                   0.0, lo_open=True))
+                                   0.0, lo_open=True),
+        channels=tuple(settings.get("sweep.channels", list(ZONES), flag="channels")))
 
 
 #: The model file commands look for when none is given (what 'build-model reference.sqlite' writes).
@@ -150,20 +168,21 @@ def model_path_from(settings: Settings) -> Path:
                       "pass --model MODEL.npz (from 'tofprox build-model'), or set [live].model")
 
 
-def model_calibration(settings: Settings, model, model_path: Path, device):
+def model_calibration(settings: Settings, model, model_path: Path, device,
+                      explicit: bool = True):
     """The calibration for ``device`` (a HELLO's :class:`~tofprox.interfaces.DeviceInfo`).
 
     Refuses, unless ``--allow-other-sensor`` / ``[live].allow_other_sensor``, a model or
     calibration of another sensor serial; ``--calibration`` / ``[live].calibration`` names the
-    file, else it is looked up by serial and boot counter.
+    file (``explicit``: it is this model's; a zone model's is always looked up), else it is
+    looked up by serial and boot counter.
     """
     from tofprox.calibration import check_model_sensor, find_calibration
 
     allow = bool(settings.get("live.allow_other_sensor", False, flag="allow_other_sensor"))
     check_model_sensor(model, device.sensor_serial, str(model_path), allow)
-    return find_calibration(model_path, device.boot_counter,
-                            settings.get("live.calibration", flag="calibration"),
-                            device.sensor_serial, allow)
+    given = settings.get("live.calibration", flag="calibration") if explicit else None
+    return find_calibration(model_path, device.boot_counter, given, device.sensor_serial, allow)
 
 
 def model_sensor_config(model, settings: Settings) -> SensorConfig:
@@ -178,10 +197,13 @@ def model_sensor_config(model, settings: Settings) -> SensorConfig:
 
 
 def model_channel(model, settings: Settings) -> int:
-    """The detection channel of the model's sweep (falls back to ``[sensor].channel``)."""
-    meta = model_store_meta(model)
-    if "channel" in meta:
-        return int(meta["channel"])
+    """The channel the model was built from (``metadata["channel"]``), else the detection
+    channel of its sweep, else ``[sensor].channel``."""
+    from tofprox.zone_models import model_channel_of
+
+    own = model_channel_of(model)
+    if own is not None:
+        return own
     return int(settings.get("sensor.channel", 5, flag="channel"))
 
 
