@@ -97,9 +97,10 @@ def headline(results: dict[str, dict]) -> dict[str, float]:
                 cell = sb["temporal"][name][lat]
                 out[f"{name}, {lat}-frame latency: FPR"] = cell["fpr"]["rate"]
                 out[f"{name}, {lat}-frame latency: TPR"] = cell["tpr"]["rate"]
-        for name, t in sb.get("targets", {}).items():
-            out[f"target {name}: value"] = t["value"]
-            out[f"target {name}: met (1/0)"] = float(t["met"])
+        for pair, tgts in sb.get("targets", {}).items():
+            for name, t in tgts.items():
+                out[f"target ({pair}) {name}: value"] = t["value"]
+                out[f"target ({pair}) {name}: met (1/0)"] = float(t["met"])
     return out
 
 

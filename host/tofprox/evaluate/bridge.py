@@ -17,7 +17,12 @@ from tofprox.evaluate.config import EvalConfig
 from tofprox.evaluate.scenarios import Scenarios, stream_rng
 
 __all__ = ["SimBackend", "build_model", "subsample_model", "save_model", "load_model", "calibrate",
-           "detect"]
+           "detect", "detect_zones", "DetectorCache", "N_ZONES", "CENTRE_ZONE"]
+
+#: Zones of the 3x3 map (zone z = histogram channel z + 1) and the detection (centre) zone, which
+#: the one-zone rows and the paper's eight experiments read.
+N_ZONES = 9
+CENTRE_ZONE = 4
 
 
 class SimBackend:
@@ -53,30 +58,44 @@ class SimBackend:
 
     def render(self, q: np.ndarray, scen: Scenarios | None, *, lighting: str, finish: str,
                power_up: int, three_bounce: bool, n_frames: int,
-               rng: np.random.Generator) -> dict[str, np.ndarray]:
+               rng: np.random.Generator, zones: int = 1) -> dict[str, np.ndarray]:
         """Render noisy frames of rows ``q`` (and the objects of ``scen``, if given).
+
+        ``zones`` = 1 renders the detection zone (channel 5) alone; 9 renders all nine zones
+        (channels 1..9) of the same frames. The layout is the simulator's ``"paper"`` one: the
+        centre zone is the project's 10°-diagonal detection zone, which lies inside SPAD map 1's
+        centre zone, and the other eight are map 1's. The centre zone's noise is drawn first
+        from ``rng``, so its frames are bit-identical to a one-zone render; the other zones'
+        noise follows from the same stream (independent per zone: frame gain and time jitter
+        are not shared between zones, the pessimistic choice for a fused false-positive rate).
 
         Returns
         -------
         dict
-            ``counts`` ``(N, n_frames, 128)`` uint32 (detection channel); ``truth_m`` ``(N,)``
-            ground-truth distance from the sensor to the object's closest point (NaN without
-            object); ``onchip_m`` ``(N, 2)`` the on-chip stand-in's two distances of the first
-            frame, m (NaN where it reports none).
+            ``counts`` ``(N, n_frames, 128)`` uint32 (detection channel) when ``zones`` = 1,
+            ``zones`` ``(N, n_frames, 9, 128)`` uint32 (zone z at index z) when 9;
+            ``truth_m`` ``(N,)`` ground-truth distance from the sensor to the object's closest
+            point (NaN without object); ``onchip_m`` ``(N, 2)`` the on-chip stand-in's two
+            distances of the first frame in the centre zone, m (NaN where it reports none).
         """
+        from tofprox.sim import DETECTION_CHANNEL
         from tofprox.sim import onchip_distances, paper_object, place_on_link, sample_counts
         from tofprox.sim.objects import footprint_lateral
 
+        if zones not in (1, N_ZONES):
+            raise ValueError(f"zones must be 1 or {N_ZONES}, got {zones}")
+        chans = (DETECTION_CHANNEL,) if zones == 1 else tuple(range(1, N_ZONES + 1))
+        centre = chans.index(DETECTION_CHANNEL)
         scene = self._scene(finish)
         power = self.power_state(power_up)
         n = len(q)
         truth = np.full(n, np.nan)
         has = scen.has_object if scen is not None else np.zeros(n, dtype=bool)
-        mean = np.zeros((n, 128))
+        mean = np.zeros((n, len(chans), 128))
         empty = np.flatnonzero(~has)
         if empty.size:
-            mean[empty] = scene.render_mean(q[empty], objects=(), power=power, ambient=lighting,
-                                            three_bounce=three_bounce)[:, 0]
+            mean[empty] = scene.render_mean(q[empty], chans, objects=(), power=power, ambient=lighting,
+                                            three_bounce=three_bounce)
         rows = np.flatnonzero(has)
         if rows.size:
             placed = []
@@ -89,12 +108,18 @@ class SimBackend:
                                         lateral=lateral, mount=scene.world.mount)
                 placed.append(obj)
                 truth[i] = gt
-            mean[rows] = scene.render_mean_rows(q[rows], placed, power=power, ambient=lighting,
-                                                three_bounce=three_bounce)[:, 0]
-        counts = sample_counts(mean, rng, n_frames)
+            mean[rows] = scene.render_mean_rows(q[rows], placed, chans, power=power, ambient=lighting,
+                                                three_bounce=three_bounce)
+        counts = sample_counts(mean[:, centre], rng, n_frames)
         mm, _ = onchip_distances(counts[:, 0])
-        onchip = np.where(mm > 0, mm / 1000.0, np.nan)
-        return {"counts": counts, "truth_m": truth, "onchip_m": onchip}
+        out = {"truth_m": truth, "onchip_m": np.where(mm > 0, mm / 1000.0, np.nan)}
+        if zones == 1:
+            return {"counts": counts, **out}
+        others = [k for k in range(len(chans)) if k != centre]
+        every = np.empty((n, n_frames, len(chans), 128), dtype=counts.dtype)
+        every[:, :, centre] = counts
+        every[:, :, others] = sample_counts(mean[:, others], rng, n_frames)
+        return {"zones": every, **out}
 
 
 def _params(overrides: dict[str, Any]) -> Any:
@@ -158,8 +183,45 @@ def calibrate(model: Any, frames: np.ndarray, boot_counter: int) -> Any:
     return method_calibrate(model, frames, boot_counter)
 
 
+class DetectorCache:
+    """Detectors of one run, built once per (model, calibration, detector, feature switches,
+    parameters other than t and c) and re-thresholded for every (t, c) of a search.
+
+    tofprox's detector builds its expected-histogram tables at construction (~0.5 s on the
+    full grid) and they do not depend on t or c; the paper's is cheap to build and is built
+    anew. The cache holds the models it keys on, so their ids stay valid.
+    """
+
+    def __init__(self) -> None:
+        self._built: dict[tuple, tuple[Any, Any, Any]] = {}
+
+    def get(self, model: Any, calibration: Any, params: dict[str, Any], detector: str,
+            variant: Any = None) -> Any:
+        """The detector of ``params`` (DetectionParams fields) on ``model``."""
+        from dataclasses import replace
+
+        from tofprox.method import TofproxParams, make_detector
+
+        p = _params(params)
+        calib = calibration if p.calibrate else None
+        if detector != "tofprox":
+            return make_detector(detector, model, p, calib)
+        rest = tuple(sorted((k, repr(v)) for k, v in params.items() if k not in ("t", "c")))
+        key = (id(model), id(calib), repr(variant), rest)
+        if key not in self._built:
+            full = replace(variant or TofproxParams(), base=p)
+            self._built[key] = (model, calib, make_detector("tofprox", model, full, calib))
+        return self._built[key][2].with_thresholds(p.t, p.c)
+
+
+def _result(batch: Any) -> dict[str, np.ndarray]:
+    distance = np.asarray(batch.distance_m, dtype=float)
+    return {"distance_m": distance, "detected": np.isfinite(distance)}
+
+
 def detect(model: Any, calibration: Any, counts: np.ndarray, q: np.ndarray,
-           params: dict[str, Any], detector: str = "paper", variant: Any = None) -> dict[str, np.ndarray]:
+           params: dict[str, Any], detector: str = "paper", variant: Any = None,
+           cache: DetectorCache | None = None) -> dict[str, np.ndarray]:
     """Run a detector (:func:`tofprox.method.make_detector`) on a batch.
 
     Parameters
@@ -172,6 +234,8 @@ def detect(model: Any, calibration: Any, counts: np.ndarray, q: np.ndarray,
     variant:
         For "tofprox": a :class:`tofprox.method.TofproxParams` whose feature switches are used
         (its ``base`` is replaced by ``params``); default every feature on.
+    cache:
+        Reuse detectors across (t, c) (:class:`DetectorCache`); None builds one per call.
 
     Returns
     -------
@@ -179,15 +243,40 @@ def detect(model: Any, calibration: Any, counts: np.ndarray, q: np.ndarray,
         ``distance_m`` (N,) closest detection (NaN: none), ``detected`` (N,) bool,
         ``out_of_range`` (N,) bool (never counted as detected).
     """
-    from dataclasses import replace
-
-    from tofprox.method import TofproxParams, make_detector
-
-    p = _params(params)
-    if detector == "tofprox":
-        p = replace(variant or TofproxParams(), base=p)
-    det = make_detector(detector, model, p, calibration if _params(params).calibrate else None)
+    det = (cache or DetectorCache()).get(model, calibration, params, detector, variant)
     batch = det.detect(np.asarray(counts), np.asarray(q))
-    distance = np.asarray(batch.distance_m, dtype=float)
-    return {"distance_m": distance, "detected": np.isfinite(distance),
-            "out_of_range": np.asarray(batch.out_of_range, dtype=bool)}
+    return {**_result(batch), "out_of_range": np.asarray(batch.out_of_range, dtype=bool)}
+
+
+def detect_zones(models: dict[int, Any], calibrations: dict[int, Any], zones: np.ndarray,
+                 q: np.ndarray, params: dict[str, Any], detector: str = "paper",
+                 cache: DetectorCache | None = None) -> dict[str, np.ndarray]:
+    """One detector per zone (its own model and calibration, the same t and c), fused by
+    :class:`tofprox.method.ZoneFusion`: the closest detection over the zones and its zone.
+
+    Parameters
+    ----------
+    models, calibrations:
+        ``{zone: ReferenceModel}`` and ``{zone: Calibration}`` (zones 0..8).
+    zones:
+        ``(N, 9, 128)`` raw counts, zone z at index z.
+
+    Returns
+    -------
+    dict
+        ``distance_m`` (N,) closest detection over the zones (NaN: none); ``detected`` (N,);
+        ``zone`` (N,) int, the zone of that detection (-1: none); ``per_zone_detected``
+        ``(N, 9)`` bool, each zone's own decision; ``out_of_range`` (N,) bool, a pose outside
+        the reference grid (every zone shares the grid).
+    """
+    from tofprox.method import ZoneFusion
+
+    cache = cache or DetectorCache()
+    dets = {z: cache.get(models[z], calibrations[z], params, detector) for z in models}
+    fused = ZoneFusion(dets).detect(np.asarray(zones), np.asarray(q))
+    per = np.zeros((len(q), N_ZONES), dtype=bool)
+    for z, b in fused.per_zone.items():
+        per[:, z] = np.isfinite(np.asarray(b.distance_m, dtype=float))
+    out_of_range = np.asarray(fused.per_zone[min(fused.per_zone)].out_of_range, dtype=bool)
+    return {**_result(fused), "zone": np.asarray(fused.zone, dtype=int), "per_zone_detected": per,
+            "out_of_range": out_of_range}

@@ -98,6 +98,10 @@ FULL: dict[str, Any] = {
         # measured bare sensor) or "cover" (behind a cover window), zone edge blur in degrees.
         "crosstalk": "bare",
         "zone_blur_deg": 1.5,
+        # Zones rendered in the data sets the nine-zone rows read (evaluate.context
+        # ZONED_DATASETS): 9 = all zones of the 3x3 map in the same frames (their centre zone is
+        # what the one-zone rows and the paper's experiments read), 1 = the centre zone only.
+        "zones": 9,
     },
     # The sensor mount: a declared uncertainty (docs/simulator.md "Mount"). The paper says only
     # "on the forearm, FoV aligned with the surface, 4 cm from the robot surface"; position
@@ -268,6 +272,9 @@ def _validate(cfg: dict[str, Any]) -> None:
     _num(scene, "n_side", "scene", 2, 128, integer=True)
     _choice(scene["crosstalk"], ("bare", "cover"), "scene.crosstalk")
     _num(scene, "zone_blur_deg", "scene", 0, 5)
+    if scene["zones"] not in (1, 9) or isinstance(scene["zones"], bool):
+        raise ConfigError(f"'scene.zones' = {scene['zones']!r} is not 1 or 9",
+                          "write zones = 9 (all zones of the 3x3 map) or zones = 1 (centre zone only)")
     if not isinstance(scene["in_footprint"], bool):
         raise ConfigError("'scene.in_footprint' must be true or false", "write in_footprint = true")
     ref = cfg["reference"]

@@ -35,7 +35,13 @@ from tofprox.evaluate.scenarios import (
 )
 from tofprox.evaluate.store import OutputStore
 
-__all__ = ["Context", "Captures", "Setup"]
+__all__ = ["Context", "Captures", "Setup", "ZONED_DATASETS"]
+
+#: Data sets rendered with every zone when ``[scene].zones`` is 9: what the nine-zone rows of
+#: ``side_by_side`` and ``fov`` read (their still sequences too). Every other data set, and the
+#: paper's eight experiments, read the centre zone only; in these data sets it is the same frame.
+ZONED_DATASETS = ("robot_only", "tpr", "fov", "ambient_halogen", "ambient_tpr_halogen",
+                  "reference_main", "reference_ambient", "calibration_main", "calibration_ambient")
 
 _WORKER_BACKENDS: dict[str, bridge.SimBackend] = {}
 
@@ -49,6 +55,14 @@ def _render_job(cfg: EvalConfig, q: np.ndarray, sub: Scenarios | None, kwargs: d
     if key not in _WORKER_BACKENDS:
         _WORKER_BACKENDS[key] = bridge.SimBackend(cfg)
     return _WORKER_BACKENDS[key].render(q, sub, rng=stream_rng(*seed_names), **kwargs)
+
+
+def _build_job(q: np.ndarray, frames: np.ndarray, grid: dict, boot_counter: int, path: str) -> None:
+    """One zone's reference model built and saved in a worker process."""
+    from pathlib import Path
+
+    bridge.save_model(bridge.build_model(q, frames, grid, preprocess=True, boot_counter=boot_counter),
+                      Path(path))
 
 
 @dataclass(frozen=True)
@@ -90,12 +104,21 @@ class Captures:
         Ground-truth distance from the sensor to the object's closest point, m (NaN: no object).
     onchip_m:
         ``(N, 2)`` the sensor's own two distance estimates for the zone, m (NaN: not reported).
+    zones:
+        ``(N, 9, 128)`` every zone of the same frames (zone z at index z; ``counts`` is zone 4),
+        or None when the data set was rendered with the centre zone only.
     """
 
     scen: Scenarios
     counts: np.ndarray
     truth_m: np.ndarray
     onchip_m: np.ndarray
+    zones: np.ndarray | None = None
+
+    def subset(self, keep: np.ndarray) -> "Captures":
+        """The captures selected by a boolean mask or an index array."""
+        return Captures(self.scen.subset(keep), self.counts[keep], self.truth_m[keep],
+                        self.onchip_m[keep], None if self.zones is None else self.zones[keep])
 
 
 class Context:
@@ -121,6 +144,11 @@ class Context:
         self._models: dict[tuple, Any] = {}
         self._calibrations: dict[tuple, Any] = {}
         self._sweeps: dict[str, np.ndarray] = {}
+        self._zone_models: dict[tuple, dict[int, Any]] = {}
+        self._zone_calibrations: dict[str, dict[int, Any]] = {}
+        self.detectors = bridge.DetectorCache()
+        #: Matched operating points found so far ({key: point}, see side_by_side's rows).
+        self.matched: dict[tuple, dict] = {}
         self.sim = bridge.SimBackend(cfg)
         sc = cfg["scene"]
         self.setups = {
@@ -137,13 +165,21 @@ class Context:
 
     # -- rendering ----------------------------------------------------------------------------
 
+    def zones_of(self, name: str) -> int:
+        """Zones rendered for data set ``name``: ``[scene].zones`` for :data:`ZONED_DATASETS`
+        (and their still sequences), else 1."""
+        base = name.split("_seq")[0]
+        return int(self.cfg["scene"]["zones"]) if base in ZONED_DATASETS else 1
+
     def _render_chunked(self, name: str, q: np.ndarray, scen: Scenarios | None, *,
                         lighting: str, finish: str, power_up: int, three_bounce: bool,
                         n_frames: int, noise: str | None = None) -> dict[str, np.ndarray]:
         """Render rows in chunks, reusing chunks already in the cache; concatenates the chunks.
 
         ``noise`` names the Poisson noise stream (default: the data set's name); data sets that
-        share it differ only in what was rendered, not in the noise draw.
+        share it differ only in what was rendered, not in the noise draw. With nine zones
+        (:meth:`zones_of`) the result holds ``zones`` ``(N, F, 9, 128)`` and ``counts`` is its
+        centre zone (a view).
         """
         size = self.cfg["run"]["chunk"]
         n = len(q)
@@ -153,7 +189,7 @@ class Context:
         bar = tqdm(total=n, desc=f"render {name}", unit="capture", disable=not self.progress,
                    leave=False)
         kwargs = {"lighting": lighting, "finish": finish, "power_up": power_up,
-                  "three_bounce": three_bounce, "n_frames": n_frames}
+                  "three_bounce": three_bounce, "n_frames": n_frames, "zones": self.zones_of(name)}
 
         def job(i: int):
             rows = slice(i * size, min(n, (i + 1) * size))
@@ -167,7 +203,7 @@ class Context:
             for i in todo:  # in chunk order, so the store and the result are as in a serial run
                 parts[i] = futures[i].result()
                 self.store.save_chunk(name, i, parts[i])
-                bar.update(len(parts[i]["counts"]))
+                bar.update(len(parts[i]["truth_m"]))
         else:
             for i in todo:
                 qi, sub, names = job(i)
@@ -175,7 +211,10 @@ class Context:
                 self.store.save_chunk(name, i, parts[i])
                 bar.update(len(qi))
         bar.close()
-        return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+        out = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+        if "zones" in out:
+            out["counts"] = out["zones"][:, :, bridge.CENTRE_ZONE]
+        return out
 
     def close(self) -> None:
         """Shut the worker pool down (if one was started)."""
@@ -192,8 +231,9 @@ class Context:
             out = self._render_chunked(name, scen.q, scen, lighting=lighting, finish=setup.finish,
                                        power_up=setup.power_ups[1], three_bounce=three_bounce,
                                        n_frames=1, noise=noise)
+            zones = out["zones"][:, 0] if "zones" in out else None
             self._captures[name] = Captures(scen, out["counts"][:, 0, :], out["truth_m"],
-                                            out["onchip_m"])
+                                            out["onchip_m"], zones)
         return self._captures[name]
 
     def sequences(self, name: str, n_poses: int, n_frames: int) -> tuple[Captures, np.ndarray]:
@@ -212,8 +252,9 @@ class Context:
                                        power_up=setup.power_ups[1], three_bounce=three_bounce,
                                        n_frames=n_frames)
             rep = np.repeat(np.arange(n), n_frames)
+            zones = out["zones"].reshape(-1, *out["zones"].shape[2:]) if "zones" in out else None
             self._captures[key] = Captures(sub.subset(rep), out["counts"].reshape(-1, out["counts"].shape[-1]),
-                                           out["truth_m"][rep], out["onchip_m"][rep])
+                                           out["truth_m"][rep], out["onchip_m"][rep], zones)
         caps = self._captures[key]
         return caps, np.repeat(np.arange(len(caps.scen) // n_frames), n_frames)
 
@@ -261,8 +302,9 @@ class Context:
             return self.setups["main"]
         return self.setups[which]
 
-    def _sweep(self, setup: Setup) -> np.ndarray:
-        """Reference sweep frames ``(P, F, 128)`` on the full grid."""
+    def _sweep(self, setup: Setup) -> dict[str, np.ndarray]:
+        """Reference sweep frames on the full grid: ``counts`` ``(P, F, 128)`` (centre zone) and,
+        with nine zones, ``zones`` ``(P, F, 9, 128)``."""
         if setup.name not in self._sweeps:
             cfg = self.cfg
             out = self._render_chunked(f"reference_{setup.name}", grid_poses(cfg), None,
@@ -270,7 +312,7 @@ class Context:
                                        power_up=setup.power_ups[0],
                                        three_bounce=setup.three_bounce,
                                        n_frames=cfg["reference"]["n_frames"])
-            self._sweeps[setup.name] = out["counts"]
+            self._sweeps[setup.name] = out
         return self._sweeps[setup.name]
 
     def model(self, subsample: int = 1, preprocess: bool = True, which: str = "main") -> Any:
@@ -283,7 +325,7 @@ class Context:
             if path.exists():
                 model = bridge.load_model(path)
             else:
-                model = bridge.build_model(grid_poses(self.cfg), self._sweep(setup),
+                model = bridge.build_model(grid_poses(self.cfg), self._sweep(setup)["counts"],
                                            self.cfg.grid_rad(), preprocess=preprocess,
                                            boot_counter=setup.power_ups[0])
                 bridge.save_model(model, path)
@@ -304,16 +346,80 @@ class Context:
         setup = self._setup(which)
         key = (setup.name, preprocess)
         if key not in self._calibrations:
-            cfg = self.cfg
-            out = self._render_chunked(f"calibration_{setup.name}", grid_poses(cfg)[:1], None,
-                                       lighting=setup.lighting, finish=setup.finish,
-                                       power_up=setup.power_ups[1],
-                                       three_bounce=setup.three_bounce,
-                                       n_frames=cfg["reference"]["calibration_frames"])
             model = self.model(preprocess=preprocess, which=which)
-            self._calibrations[key] = bridge.calibrate(model, out["counts"][0],
+            self._calibrations[key] = bridge.calibrate(model, self._calibration_frames(setup)["counts"][0],
                                                        setup.power_ups[1])
         return self._calibrations[key]
+
+    def _calibration_frames(self, setup: Setup) -> dict[str, np.ndarray]:
+        """The calibration frames at J_1 (test power-up, reference lighting), as rendered."""
+        return self._render_chunked(f"calibration_{setup.name}", grid_poses(self.cfg)[:1], None,
+                                    lighting=setup.lighting, finish=setup.finish,
+                                    power_up=setup.power_ups[1], three_bounce=setup.three_bounce,
+                                    n_frames=self.cfg["reference"]["calibration_frames"])
+
+    # -- every zone ---------------------------------------------------------------------------
+
+    def zone_models(self, subsample: int = 1, which: str = "main") -> dict[int, Any]:
+        """One reference model per zone ``{zone: model}`` from the setup's one sweep (the same
+        frames, that zone's channel), preprocessed, sub-sampled as :meth:`model`. Zone 4 is
+        :meth:`model` itself. Built in the worker processes when there are several."""
+        setup = self._setup(which)
+        if (setup.name, 1) not in self._zone_models:
+            paths = {z: self.store.model_path(f"{setup.name}-p1-z{z}")
+                     for z in range(bridge.N_ZONES) if z != bridge.CENTRE_ZONE}
+            missing = [z for z, p in paths.items() if not p.exists()]
+            if missing:
+                frames = self._sweep(setup)["zones"]
+                jobs = [(grid_poses(self.cfg), np.ascontiguousarray(frames[:, :, z]), self.cfg.grid_rad(),
+                         setup.power_ups[0], str(paths[z])) for z in missing]
+                bar = tqdm(total=len(jobs), desc=f"zone models {setup.name}", unit="zone",
+                           disable=not self.progress, leave=False)
+                if self.workers > 1:
+                    if self._pool is None:
+                        self._pool = ProcessPoolExecutor(max_workers=self.workers)
+                    for f in [self._pool.submit(_build_job, *job) for job in jobs]:
+                        f.result()
+                        bar.update(1)
+                else:
+                    for job in jobs:
+                        _build_job(*job)
+                        bar.update(1)
+                bar.close()
+            models = {z: bridge.load_model(p) for z, p in paths.items()}
+            models[bridge.CENTRE_ZONE] = self.model(which=which)
+            self._zone_models[(setup.name, 1)] = dict(sorted(models.items()))
+        key = (setup.name, subsample)
+        if key not in self._zone_models:
+            self._zone_models[key] = {z: bridge.subsample_model(m, subsample)
+                                      for z, m in self._zone_models[(setup.name, 1)].items()}
+        return self._zone_models[key]
+
+    def zone_calibrations(self, which: str = "main") -> dict[int, Any]:
+        """One calibration per zone ``{zone: Calibration}`` from the same calibration frames
+        (zone 4 is :meth:`calibration`)."""
+        setup = self._setup(which)
+        if setup.name not in self._zone_calibrations:
+            frames = self._calibration_frames(setup)["zones"][0]
+            models = self.zone_models(which=which)
+            cal = {z: bridge.calibrate(m, frames[:, z], setup.power_ups[1]) for z, m in models.items()
+                   if z != bridge.CENTRE_ZONE}
+            cal[bridge.CENTRE_ZONE] = self.calibration(which)
+            self._zone_calibrations[setup.name] = dict(sorted(cal.items()))
+        return self._zone_calibrations[setup.name]
+
+    def detect_zones(self, caps: Captures, subsample: int = 1, which: str = "main",
+                     detector: str | None = None, **params: Any) -> dict[str, np.ndarray]:
+        """Every zone detected with its own model and calibration at the same parameters, fused
+        into the closest object and its zone (:func:`bridge.detect_zones`, which lists the
+        returned arrays). ``caps`` must hold every zone (a :data:`ZONED_DATASETS` data set with
+        ``[scene].zones`` = 9)."""
+        if caps.zones is None:
+            raise ValueError("these captures hold the centre zone only; nine-zone rows need "
+                             "[scene].zones = 9 and a data set of ZONED_DATASETS")
+        return bridge.detect_zones(self.zone_models(subsample, which), self.zone_calibrations(which),
+                                   caps.zones, caps.scen.q, self._params(params),
+                                   detector=detector or self.detector(), cache=self.detectors)
 
     # -- detection ----------------------------------------------------------------------------
 
@@ -342,9 +448,13 @@ class Context:
             ``distance_m`` (N,) closest detection, NaN when nothing was detected;
             ``detected`` (N,) bool; ``out_of_range`` (N,) bool.
         """
-        m = self.cfg["method"]
-        full = {"t": m["t"], "c": m["c"], "interpolation": m["interpolation"]}
-        full.update(params)
+        full = self._params(params)
         calib = self.calibration(which, full.get("preprocess", True))
         return bridge.detect(model, calib, caps.counts, caps.scen.q, full,
-                             detector=detector or self.detector(), variant=variant)
+                             detector=detector or self.detector(), variant=variant,
+                             cache=self.detectors)
+
+    def _params(self, params: dict[str, Any]) -> dict[str, Any]:
+        """The configured method parameters with ``params`` overriding them."""
+        m = self.cfg["method"]
+        return {"t": m["t"], "c": m["c"], "interpolation": m["interpolation"], **params}

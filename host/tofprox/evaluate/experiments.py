@@ -14,6 +14,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from tofprox.evaluate import bridge
 from tofprox.evaluate.context import Captures, Context
 from tofprox.evaluate.metrics import binned_rate, mean_abs_error, rate
 
@@ -173,7 +174,33 @@ def fov(ctx: Context) -> Result:
                "proximities_cm": f["proximities_cm"], "n": len(s)}
     arrays = {f"heat_{k}": v for k, v in heat.items()}
     arrays["detected"] = hit
+    matched, matched_arrays = _fov_matched(ctx, caps, proxs)
+    numbers["matched"] = matched
+    arrays.update(matched_arrays)
     return numbers, arrays
+
+
+def _fov_matched(ctx: Context, caps: Captures, proxs: np.ndarray) -> Result:
+    """The FoV captures scored by every detector row (:mod:`.rows`: centre zone, and all nine
+    zones fused when ``[scene].zones`` is 9) at its matched point (robot-only FPR ≤ 0.002, the
+    side-by-side's): detection rate by proximity to the arm, and which zone detected."""
+    from tofprox.evaluate.rows import matched_point, rows, runner
+
+    neg = ctx.captures("robot_only")
+    out: dict[str, Any] = {}
+    rates = []
+    for row in rows(ctx):
+        chosen = matched_point(ctx, row, neg)
+        det = runner(ctx, row)(caps, t=chosen["t"], c=chosen["c"])
+        hit = det["detected"]
+        cell = {"t": chosen["t"], "c": chosen["c"], "reached": chosen["reached"],
+                "by_proximity_cm": {f"{p * 100:g}": rate(hit[np.isclose(caps.scen.proximity_m, p)])
+                                    for p in proxs}}
+        if "zone" in det:
+            cell["detections_per_zone"] = [int((det["zone"] == z).sum()) for z in range(bridge.N_ZONES)]
+        out[row.name] = cell
+        rates.append([cell["by_proximity_cm"][f"{p * 100:g}"]["rate"] for p in proxs])
+    return {"rows": out}, {"matched_by_proximity": np.array(rates)}
 
 
 def nlos(ctx: Context) -> Result:
@@ -198,8 +225,7 @@ def nlos(ctx: Context) -> Result:
                   for name, caps in sets.items()}
     fovc = ctx.captures("fov")
     keep = np.isin(np.round(fovc.scen.proximity_m * 100, 6), nl["proximities_cm"])
-    main_fov = Captures(fovc.scen.subset(keep), fovc.counts[keep], fovc.truth_m[keep],
-                        fovc.onchip_m[keep])
+    main_fov = fovc.subset(keep)
     main = {"objects_outside_fov": rate(ctx.detect(main_fov, ctx.model())["detected"]),
             "robot_alone": rate(ctx.detect(ctx.captures("robot_only"), ctx.model())["detected"])}
     numbers = {"t_values": nl["t_values"], "curves": curves, "at_default_t": at_default,
@@ -251,17 +277,20 @@ MATCHED_FPR = 0.002
 
 
 def matched_operating_point(ctx: Context, model: Any, neg: Captures, target: float,
-                            c_values: list | None = None, **detect: Any) -> tuple[dict, list]:
+                            c_values: list | None = None, run: Callable | None = None,
+                            **detect: Any) -> tuple[dict, list]:
     """The paper's tuning of (t, c), on robot-only captures only: over the grid t × c of the
     ``roc`` section (or t × ``c_values``), the most permissive point (highest robot-only FPR,
     then lowest c, then highest t) whose FPR is ≤ ``target``. No object capture is looked at, so
     the TPR reported there is a prediction. Falls back to the point of lowest FPR if none
-    reaches the target. ``detect``: passed to :meth:`Context.detect` (detector, variant)."""
+    reaches the target. ``detect``: passed to :meth:`Context.detect` (detector, variant);
+    ``run(caps, t=, c=)`` replaces that call (e.g. nine zones fused, :mod:`.rows`)."""
     cfg = ctx.cfg["roc"]
+    run = run or (lambda caps, **p: ctx.detect(caps, model, **p, **detect))
     grid = []
     for c in sorted(c_values or cfg["c_values"]):
         for t in sorted(cfg["t_values"]):
-            det = ctx.detect(neg, model, t=t, c=c, **detect)["detected"]
+            det = run(neg, t=t, c=c)["detected"]
             grid.append({"t": t, "c": c, "fpr": float(np.mean(det))})
     ok = [g for g in grid if g["fpr"] <= target]
     if ok:

@@ -84,8 +84,20 @@ def plot_distance(num: Numbers, arr: Arrays, out: Path) -> list[Path]:
 
 def plot_fov(num: Numbers, arr: Arrays, out: Path) -> list[Path]:
     keys = [k for k in arr if k.startswith("heat_")]
-    fig, axes = plt.subplots(1, len(keys), figsize=(4 * len(keys), 3.4), squeeze=False,
-                             layout="constrained")
+    names = list(num.get("matched", {}).get("rows", {}))
+    extra = 1 if names and "matched_by_proximity" in arr else 0
+    fig, axes = plt.subplots(1, len(keys) + extra, figsize=(4 * (len(keys) + extra), 3.4),
+                             squeeze=False, layout="constrained")
+    if extra:
+        ax = axes[0, -1]
+        for name, rates in zip(names, arr["matched_by_proximity"]):
+            ax.plot(num["proximities_cm"], rates, "o-" if "zones" in name else "s--", label=name)
+        ax.set_ylim(-0.03, 1.03)
+        ax.set_xlabel("proximity to arm (cm)")
+        ax.set_ylabel("detection rate at matched FPR ≤ 0.002")
+        ax.set_title("1 zone vs 9 zones fused")
+        ax.legend(fontsize=7)
+        axes = axes[:, :-1]
     for ax, key in zip(axes[0], keys):
         im = ax.imshow(arr[key], origin="lower", vmin=0, vmax=1, cmap="viridis", aspect="auto")
         ax.set_xticks(range(len(num["distances_cm"])), [f"{d:g}" for d in num["distances_cm"]])

@@ -92,7 +92,24 @@ def _fov(n: dict) -> list[str]:
     lines = ["Detection rate by proximity to the arm (pooled over objects and distances; heatmap "
              "in fov.png):", "", "| proximity (cm) | detection rate |", "|---:|---|"]
     lines += [f"| {k} | {fmt_rate(v)} |" for k, v in n["by_proximity_cm"].items()]
-    return lines + [""] + _claims("fov")
+    lines += [""] + _claims("fov")
+    m = n.get("matched", {}).get("rows", {})
+    if m:
+        names = list(m)
+        lines += ["", "The same captures scored by every detector row at its matched point (robot-only "
+                  "FPR ≤ 0.002; for a nine-zone row the fused decision's FPR): one zone of nine vs all "
+                  "nine fused (each zone its own model and calibration from the same sweep, the same "
+                  "(t, c), the closest detection wins). Detection rate by proximity (right panel of "
+                  "fov.png):", "",
+                  "| proximity (cm) | " + " | ".join(f"{k} ({_tc(m[k])})" for k in names) + " |",
+                  "|---:|" + "---|" * len(names)]
+        for p in n["by_proximity_cm"]:
+            lines.append(f"| {p} | " + " | ".join(fmt_rate(m[k]["by_proximity_cm"][p]) for k in names) + " |")
+        zoned = [k for k in names if "detections_per_zone" in m[k]]
+        if zoned:
+            lines += ["", "Fused detections per zone (zone 0..8, 4 = centre): " + "; ".join(
+                f"{k}: {m[k]['detections_per_zone']}" for k in zoned) + "."]
+    return lines
 
 
 def _nlos(n: dict) -> list[str]:
@@ -193,6 +210,10 @@ def _mae(r: dict) -> str:
     return f"{_f(m['mae'])} (n {m['n']})"
 
 
+def _tc(r: dict) -> str:
+    return f"t {r['t']:g}, c {r['c']}" + ("" if r["reached"] else ", not matched")
+
+
 def _op(r: dict) -> str:
     return f"t {r['t']:g}, c {r['c']}" + ("" if r["reached"] else " (FPR ≤ 0.002 not reached)")
 
@@ -208,6 +229,7 @@ def _side_by_side(n: dict) -> list[str]:
     for name, r in n["rows"].items():
         lines.append(f"| {name} | {_op(r)} | {fmt_rate(r['tpr'])} | {fmt_rate(r['fpr'], 4)} | "
                      f"{_mae(r)} | {fmt_rate(r['halogen_fpr'])} | {fmt_rate(r.get('halogen_tpr'))} |")
+    lines += _zones_note(n)
     c = n["coarse"]
     step = "×".join(f"{s:g}" for s in c["step_deg"])
     full = "×".join(f"{s:g}" for s in c["full_step_deg"])
@@ -235,10 +257,39 @@ def _side_by_side(n: dict) -> list[str]:
                 f"{fmt_rate(tm[name][lat]['fpr'])} / {fmt_rate(tm[name][lat]['tpr'])}"
                 for lat in tm["presets"]) + " |")
     if "targets" in n:
-        lines += ["", "Issue 13's targets at matched FPR ≤ 0.002:", "",
-                  "| target | value | goal | met |", "|---|---:|---|---|"]
-        for name, t in n["targets"].items():
-            lines.append(f"| {name} | {_f(t['value'])} | {t['goal']} | **{'yes' if t['met'] else 'NO'}** |")
+        pairs = list(n["targets"])
+        lines += ["", "Issue 13's targets at matched FPR ≤ 0.002, for tofprox's full detector (all nine "
+                  "zones fused) and for tofprox on the centre zone alone, each against the paper's "
+                  "method (centre zone, exact):", "",
+                  "| target | " + " | ".join(f"{p}: value | met" for p in pairs) + " | goal |",
+                  "|---|" + "---:|---|" * len(pairs) + "---|"]
+        for name in n["targets"][pairs[0]]:
+            cells = [n["targets"][p][name] for p in pairs]
+            lines.append(f"| {name} | " + " | ".join(
+                f"{_f(t['value'])} | **{'yes' if t['met'] else 'NO'}**" for t in cells)
+                + f" | {cells[0]['goal']} |")
+    return lines
+
+
+def _zones_note(n: dict) -> list[str]:
+    """Where the nine-zone rows' numbers come from, and which zone detected."""
+    zoned = {k: r for k, r in n["rows"].items() if "by_zone" in r}
+    if not zoned:
+        return []
+    lines = ["", "Nine-zone rows: every zone of the same frames (the centre zone is the one-zone rows' "
+             "frame; the other eight are SPAD map 1's zones around it), one reference model and one "
+             "calibration per zone from the same sweep and calibration frames (same power-up "
+             "protocol), one (t, c) for all zones matched on the fused FPR of the robot-only "
+             "captures; the fused distance is the closest zone's, scored against the distance from "
+             "the sensor to the object's closest point.", "",
+             "| row | centre zone's own TPR | detected only by outer zones | detections per zone (0..8) "
+             "| MAE, centre-zone detections (cm) | MAE, outer-zone detections (cm) |",
+             "|---|---|---|---|---|---|"]
+    for name, r in zoned.items():
+        z = r["by_zone"]
+        lines.append(f"| {name} | {fmt_rate(z['centre_zone_tpr'])} | {fmt_rate(z['only_outer_zones'])} | "
+                     f"{z['detections_per_zone']} | {_mae({'mae_cm': z['mae_cm_centre']})} | "
+                     f"{_mae({'mae_cm': z['mae_cm_outer']})} |")
     return lines
 
 

@@ -1,22 +1,27 @@
 # SPDX-License-Identifier: MIT
 """The paper's method and tofprox's detector on the same simulated frames (issue 13's proof).
 
-Every detector row is scored at its own operating point, matched as the paper's is: the most
-permissive (t, c) of the ``roc`` grid whose FPR on the robot-only captures is ≤ 0.002
-(:func:`~tofprox.evaluate.experiments.matched_operating_point`). No object capture is looked at
-to choose it; TPR and distance error on the object captures are predictions. Rows:
+Every detector row (:mod:`tofprox.evaluate.rows`: "paper", "tofprox" on the centre zone and,
+with ``[scene].zones`` = 9, "paper, 9 zones", "tofprox, 9 zones" fused over every zone) is
+scored at its own operating point, matched as the paper's is: the most permissive (t, c) of the
+``roc`` grid whose FPR on the robot-only captures is ≤ 0.002 (for a nine-zone row the FPR of
+the fused decision; :func:`~tofprox.evaluate.rows.matched_point`). No object capture is looked
+at to choose it; TPR and distance error on the object captures are predictions. Distance error
+is against the truth distance, the sensor to the object's closest point. Rows:
 
-* ``rows``: per detector, TPR / FPR / distance MAE (cm, detected captures) and the FPR and TPR
-  under halogen (the ambient setup's robot-only poses and the object captures, model and
-  calibration swept under its reference light; same (t, c)).
+* ``rows``: per detector row, TPR / FPR / distance MAE (cm, detected captures) and the FPR and
+  TPR under halogen (the ambient setup's robot-only poses and the object captures, model(s) and
+  calibration(s) swept under its reference light; same (t, c)). Nine-zone rows add which zone
+  made the fused detections (``by_zone``).
 * ``coarse``: on the robot-only and object captures inside the coarse grid (every
-  ``coarse_subsample``-th grid value per joint), each detector on the full and the coarse grid,
+  ``coarse_subsample``-th grid value per joint), each row on the full and the coarse grid,
   each at its own matched point on that grid.
-* ``ablation``: tofprox's detector with each feature alone, none and all (c fixed to the
-  configured one, t matched).
+* ``ablation``: tofprox's detector with each feature alone, none and all (centre zone, c fixed
+  to the configured one, t matched).
 * ``temporal``: k-of-n over still sequences (``LATENCY_PRESETS``: 1, 3, 5 frames of latency),
-  the decision at the last frame of each sequence, per detector at its per-frame matched point.
-* ``targets``: issue 13's targets, when both detectors are scored.
+  the decision at the last frame of each sequence, per row at its per-frame matched point.
+* ``targets``: issue 13's targets for tofprox's full detector ("tofprox, 9 zones") and for
+  tofprox on the centre zone, each against the paper's method, when both detectors are scored.
 """
 
 from __future__ import annotations
@@ -26,34 +31,56 @@ from typing import Any
 import numpy as np
 
 from tofprox.evaluate.context import Captures, Context
-from tofprox.evaluate.experiments import MATCHED_FPR, matched_operating_point
+from tofprox.evaluate.experiments import MATCHED_FPR
 from tofprox.evaluate.metrics import mean_abs_error, rate
+from tofprox.evaluate.rows import Row, matched_point, rows, runner
 
-__all__ = ["side_by_side", "TARGETS"]
+__all__ = ["side_by_side", "targets", "TARGETS"]
 
 #: Issue 13's targets at matched FPR ≤ 0.002: TPR gain over the paper's method (points), distance
 #: MAE ratio tofprox / paper, FPR under halogen.
 TARGETS = {"tpr_gain_points": 10.0, "mae_ratio": 0.5, "halogen_fpr": 0.05}
 
+#: The comparisons the targets are judged on: (label, tofprox row, paper row).
+TARGET_PAIRS = (("tofprox, 9 zones vs paper", "tofprox, 9 zones", "paper"),
+                ("tofprox (centre zone) vs paper", "tofprox", "paper"))
 
-def _subset(caps: Captures, keep: np.ndarray) -> Captures:
-    return Captures(caps.scen.subset(keep), caps.counts[keep], caps.truth_m[keep], caps.onchip_m[keep])
+
+def _cm(mae: dict[str, float]) -> dict[str, float]:
+    return {k: (v * 100 if k != "n" else v) for k, v in mae.items()}
 
 
-def _score(ctx: Context, model: Any, pos: Captures, neg: Captures, c_values: list | None = None,
-           **detect: Any) -> dict[str, Any]:
+def _score(ctx: Context, row: Row, pos: Captures, neg: Captures, subsample: int = 1,
+           key: str = "robot_only", c_values: list | None = None, variant: Any = None,
+           variant_label: str = "") -> dict[str, Any]:
     """Matched point on ``neg`` (robot only), then TPR and distance MAE on ``pos`` there."""
-    chosen, _ = matched_operating_point(ctx, model, neg, MATCHED_FPR, c_values=c_values, **detect)
+    chosen = matched_point(ctx, row, neg, subsample, key, c_values, variant, variant_label)
     tc = {"t": chosen["t"], "c": chosen["c"]}
-    hit = ctx.detect(pos, model, **tc, **detect)
-    mae = mean_abs_error(hit["distance_m"], pos.truth_m)
-    return {**tc, "reached": chosen["reached"],
-            "fpr": rate(ctx.detect(neg, model, **tc, **detect)["detected"]),
-            "tpr": rate(hit["detected"]),
-            "mae_cm": {k: (v * 100 if k != "n" else v) for k, v in mae.items()}}
+    run = runner(ctx, row, subsample, variant=variant)
+    hit = run(pos, **tc)
+    out = {**tc, "reached": chosen["reached"], "fpr": rate(run(neg, **tc)["detected"]),
+           "tpr": rate(hit["detected"]), "mae_cm": _cm(mean_abs_error(hit["distance_m"], pos.truth_m))}
+    if "zone" in hit:
+        out["by_zone"] = _by_zone(hit, pos.truth_m)
+    return out
 
 
-def _temporal(ctx: Context, methods: dict[str, dict]) -> dict[str, Any]:
+def _by_zone(hit: dict[str, np.ndarray], truth_m: np.ndarray) -> dict[str, Any]:
+    """Which zone made the fused detections: captures per zone, the centre zone's own TPR (the
+    one-zone row's decision on the same frames), and distance MAE by centre vs outer zone."""
+    from tofprox.evaluate.bridge import CENTRE_ZONE, N_ZONES
+
+    zone, per = hit["zone"], hit["per_zone_detected"]
+    outer = hit["detected"] & (zone != CENTRE_ZONE)
+    centre = hit["detected"] & (zone == CENTRE_ZONE)
+    return {"detections_per_zone": [int((zone == z).sum()) for z in range(N_ZONES)],
+            "centre_zone_tpr": rate(per[:, CENTRE_ZONE]),
+            "only_outer_zones": rate(hit["detected"] & ~per[:, CENTRE_ZONE]),
+            "mae_cm_centre": _cm(mean_abs_error(np.where(centre, hit["distance_m"], np.nan), truth_m)),
+            "mae_cm_outer": _cm(mean_abs_error(np.where(outer, hit["distance_m"], np.nan), truth_m))}
+
+
+def _temporal(ctx: Context, scored: dict[str, dict], specs: dict[str, Row]) -> dict[str, Any]:
     from tofprox.method import LATENCY_PRESETS, k_of_n
 
     sb = ctx.cfg["side_by_side"]
@@ -64,17 +91,35 @@ def _temporal(ctx: Context, methods: dict[str, dict]) -> dict[str, Any]:
         if nn > f:
             continue
         out["presets"][str(lat)] = {"k": k, "n": nn}
-    for name, row in methods.items():
+    for name, row in scored.items():
+        run = runner(ctx, specs[name])
+        det = {key: run(caps, t=row["t"], c=row["c"])["detected"] for key, (caps, _) in sets.items()}
         cells = {}
         for lat, kn in out["presets"].items():
             cell = {}
-            for key, (caps, seq) in sets.items():
-                det = ctx.detect(caps, ctx.model(), detector=name, t=row["t"], c=row["c"])["detected"]
+            for key, (_, seq) in sets.items():
                 last = np.flatnonzero(np.r_[seq[1:] != seq[:-1], True])
-                cell[key] = rate(k_of_n(det, kn["k"], kn["n"], seq)[last])
+                cell[key] = rate(k_of_n(det[key], kn["k"], kn["n"], seq)[last])
             cells[lat] = cell
         out[name] = cells
     return out
+
+
+def _coarse(ctx: Context, specs: dict[str, Row], pos: Captures, neg: Captures) -> dict[str, Any]:
+    """Each row on the full and the coarse grid, on the captures inside the coarse grid."""
+    cfg = ctx.cfg
+    k = cfg["side_by_side"]["coarse_subsample"]
+    coarse_model = ctx.model(k)
+    inside = ~ctx.detect(neg, coarse_model)["out_of_range"]
+    pos_in = ~ctx.detect(pos, coarse_model)["out_of_range"]
+    cneg, cpos = neg.subset(inside), pos.subset(pos_in)
+    step = [s * k for s in cfg["reference"]["step_deg"]]
+    coarse = {"subsample": k, "step_deg": step, "full_step_deg": list(cfg["reference"]["step_deg"]),
+              "n_robot_only": int(inside.sum()), "n_objects": int(pos_in.sum()), "rows": {}}
+    for name, row in specs.items():
+        for grid, sub in (("full", 1), ("coarse", k)):
+            coarse["rows"][f"{name}, {grid}"] = _score(ctx, row, cpos, cneg, sub, key="robot_only_in_coarse")
+    return coarse
 
 
 def side_by_side(ctx: Context) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
@@ -83,51 +128,43 @@ def side_by_side(ctx: Context) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
 
     cfg = ctx.cfg
     methods = cfg.methods()
+    specs = {r.name: r for r in rows(ctx)}
     pos, neg = ctx.captures("tpr"), ctx.captures("robot_only")
     halogen, halogen_pos = ctx.captures("ambient_halogen"), ctx.captures("ambient_tpr_halogen")
-    amb_model = ctx.model(subsample=cfg["ambient"]["reference_subsample"], which="ambient")
-    rows = {}
-    for name in methods:
-        row = _score(ctx, ctx.model(), pos, neg, detector=name)
-        row["halogen_fpr"] = rate(ctx.detect(halogen, amb_model, which="ambient", detector=name,
-                                             t=row["t"], c=row["c"])["detected"])
+    k_amb = cfg["ambient"]["reference_subsample"]
+    scored = {}
+    for name, spec in specs.items():
+        row = _score(ctx, spec, pos, neg)
+        amb = runner(ctx, spec, k_amb, "ambient")
+        row["halogen_fpr"] = rate(amb(halogen, t=row["t"], c=row["c"])["detected"])
         # What the halogen FPR costs: the object captures under halogen (same model and point).
-        row["halogen_tpr"] = rate(ctx.detect(halogen_pos, amb_model, which="ambient", detector=name,
-                                             t=row["t"], c=row["c"])["detected"])
-        rows[name] = row
-    k = cfg["side_by_side"]["coarse_subsample"]
-    coarse_model = ctx.model(k)
-    inside = ~ctx.detect(neg, coarse_model)["out_of_range"]
-    pos_in = ~ctx.detect(pos, coarse_model)["out_of_range"]
-    cneg, cpos = _subset(neg, inside), _subset(pos, pos_in)
-    step = [s * k for s in cfg["reference"]["step_deg"]]
-    coarse = {"subsample": k, "step_deg": step, "full_step_deg": list(cfg["reference"]["step_deg"]),
-              "n_robot_only": int(inside.sum()), "n_objects": int(pos_in.sum()), "rows": {}}
-    for name in methods:
-        for grid, model in (("full", ctx.model()), ("coarse", coarse_model)):
-            coarse["rows"][f"{name}, {grid}"] = _score(ctx, model, cpos, cneg, detector=name)
+        row["halogen_tpr"] = rate(amb(halogen_pos, t=row["t"], c=row["c"])["detected"])
+        scored[name] = row
     numbers: dict[str, Any] = {"matched_fpr_target": MATCHED_FPR, "methods": list(methods),
-                               "rows": rows, "coarse": coarse, "n_robot_only": len(neg.scen),
+                               "rows": scored, "coarse": _coarse(ctx, specs, pos, neg),
+                               "zones": int(cfg["scene"]["zones"]), "n_robot_only": len(neg.scen),
                                "n_objects": len(pos.scen), "n_halogen": len(halogen.scen)}
     if "tofprox" in methods:
         c = [cfg["method"]["c"]]
-        numbers["ablation"] = {label: _score(ctx, ctx.model(), pos, neg, c_values=c, detector="tofprox",
-                                             variant=v)
+        numbers["ablation"] = {label: _score(ctx, Row("tofprox"), pos, neg, c_values=c, variant=v,
+                                             variant_label=label)
                                for label, v in ablation_variants().items()}
-    numbers["temporal"] = _temporal(ctx, rows)
+    numbers["temporal"] = _temporal(ctx, scored, specs)
     if set(methods) == {"paper", "tofprox"}:
-        numbers["targets"] = targets(numbers)
-    arrays = {"tpr_fpr": np.array([[r["tpr"]["rate"], r["fpr"]["rate"]] for r in rows.values()])}
+        numbers["targets"] = {label: targets(numbers, mine, theirs)
+                              for label, mine, theirs in TARGET_PAIRS if mine in scored}
+    arrays = {"tpr_fpr": np.array([[r["tpr"]["rate"], r["fpr"]["rate"]] for r in scored.values()])}
     return numbers, arrays
 
 
-def targets(n: dict[str, Any]) -> dict[str, dict[str, Any]]:
-    """Issue 13's targets from the side-by-side numbers: ``{name: {"value", "goal", "met"}}``."""
-    p, t = n["rows"]["paper"], n["rows"]["tofprox"]
+def targets(n: dict[str, Any], mine: str = "tofprox", theirs: str = "paper") -> dict[str, dict[str, Any]]:
+    """Issue 13's targets for row ``mine`` against row ``theirs`` from the side-by-side numbers:
+    ``{name: {"value", "goal", "met"}}``."""
+    p, t = n["rows"][theirs], n["rows"][mine]
     gain = (t["tpr"]["rate"] - p["tpr"]["rate"]) * 100
     ratio = t["mae_cm"]["mae"] / p["mae_cm"]["mae"] if p["mae_cm"]["mae"] > 0 else float("nan")
     c = n["coarse"]["rows"]
-    pf, tc = c["paper, full"], c["tofprox, coarse"]
+    pf, tc = c[f"{theirs}, full"], c[f"{mine}, coarse"]
     return {
         "both matched at FPR ≤ 0.002": {"value": float(p["reached"] and t["reached"]), "goal": "1",
                                         "met": bool(p["reached"] and t["reached"])},

@@ -91,6 +91,19 @@ class TofproxDetector:
         self._dc_ref = float(kde_mode(model.m1_raw[self._window], base.kde_sigma)) if base.preprocess else 0.0
 
     # ----------------------------------------------------------------- public
+    def with_thresholds(self, t: float, c: int) -> "TofproxDetector":
+        """The same detector at another (t, c), sharing the model's expected-histogram tables
+        (their construction, ~0.5 s on the full grid, does not depend on t or c). Detections
+        equal a detector built with those t and c (tests/evaluate/test_zones.py)."""
+        from copy import copy
+        from dataclasses import replace
+
+        new = copy(self)
+        new.params = replace(self.params, base=replace(self.params.base, t=t, c=c))
+        new._min_run = b"\x01" * int(c)
+        new._z = z_threshold(t)
+        return new
+
     def detect(self, hist, q, boot_counter: int | None = None):
         """Detect in one frame ((128,) + (6,)/(n,)) -> Detection, or a batch ((N, 128) + (N, 6)
         or (N, n)) -> DetectionBatch. Raw counts, joint angles in rad."""
