@@ -41,12 +41,14 @@ def runs(tmp_path_factory):
 def test_both_methods_have_rows_at_their_own_matched_point(runs):
     both, _ = runs
     sb = both.results["side_by_side"]
-    assert set(sb["rows"]) == {"paper", "tofprox"}
+    assert set(sb["rows"]) == {"paper", "tofprox", "paper, 9 zones", "tofprox, 9 zones"}
     roc = both.results["roc"]
     for name, row in sb["rows"].items():
-        # Matched on the robot-only captures: their FPR is at most the target when reached.
-        assert row["reached"], name
-        assert row["fpr"]["rate"] <= 0.002 and row["fpr"]["n"] == roc["matched"]["fpr"]["n"]
+        # Matched on the robot-only captures: their FPR is at most the target when reached (the
+        # paper's method fused over nine zones need not reach it on the quick preset's 30° grid).
+        assert row["reached"] or name == "paper, 9 zones", name
+        assert row["fpr"]["rate"] <= 0.002 or not row["reached"]
+        assert row["fpr"]["n"] == roc["matched"]["fpr"]["n"]
         assert row["tpr"]["n"] == both.results["true_positive"]["tpr"]["n"]
         assert row["halogen_fpr"]["n"] > 0 and row["mae_cm"]["n"] == row["tpr"]["k"]
         assert row["halogen_tpr"]["n"] == row["tpr"]["n"]
@@ -54,7 +56,7 @@ def test_both_methods_have_rows_at_their_own_matched_point(runs):
     p = sb["rows"]["paper"]
     assert (p["t"], p["c"]) == (roc["matched"]["t"], roc["matched"]["c"])
     assert p["tpr"] == roc["matched"]["tpr"]
-    assert set(sb["coarse"]["rows"]) == {"paper, full", "paper, coarse", "tofprox, full", "tofprox, coarse"}
+    assert set(sb["coarse"]["rows"]) == {f"{r}, {g}" for r in sb["rows"] for g in ("full", "coarse")}
     assert set(sb["ablation"]) == {"none", "all", *(f"{f} only" for f in FEATURES)}
     # With every feature off tofprox's detector is the paper's method: the same TPR and FPR at
     # the same (t, c) as the paper's ROC over t (at the configured c, as the ablation).
@@ -63,19 +65,32 @@ def test_both_methods_have_rows_at_their_own_matched_point(runs):
     assert len(same_t) == 1
     assert (none["tpr"]["k"], none["fpr"]["k"]) == (same_t[0]["tpr"]["k"], same_t[0]["fpr"]["k"])
     assert set(sb["temporal"]["presets"]) == {str(k) for k in LATENCY_PRESETS}
-    assert set(sb["targets"]) >= {"TPR gain over the paper's method (points)", "halogen FPR, tofprox"}
+    # The targets are judged for tofprox's full detector (nine zones) and for its centre zone.
+    assert set(sb["targets"]) == {"tofprox, 9 zones vs paper", "tofprox (centre zone) vs paper"}
+    for t in sb["targets"].values():
+        assert set(t) >= {"TPR gain over the paper's method (points)", "halogen FPR, tofprox"}
+    gain = sb["targets"]["tofprox, 9 zones vs paper"]["TPR gain over the paper's method (points)"]
+    assert gain["value"] == pytest.approx(
+        100 * (sb["rows"]["tofprox, 9 zones"]["tpr"]["rate"] - p["tpr"]["rate"]))
+    # A nine-zone row reads the same object captures; its centre zone alone detects at most
+    # what the fused row does, and the zones it names account for every fused detection.
+    nine = sb["rows"]["tofprox, 9 zones"]
+    assert nine["by_zone"]["centre_zone_tpr"]["k"] <= nine["tpr"]["k"]
+    assert sum(nine["by_zone"]["detections_per_zone"]) == nine["tpr"]["k"]
     text = both.report.read_text()
     assert "## 9. Side by side" in text and "| tofprox |" in text and "| paper |" in text
+    assert "| tofprox, 9 zones |" in text and "tofprox, 9 zones vs paper: value" in text
 
 
 def test_paper_rows_equal_the_paper_only_run(runs):
     both, paper = runs
     a, b = both.results["side_by_side"], paper.results["side_by_side"]
-    assert set(b["rows"]) == {"paper"} and "ablation" not in b and "targets" not in b
-    assert _same(a["rows"]["paper"], b["rows"]["paper"])
-    for key in ("paper, full", "paper, coarse"):
-        assert _same(a["coarse"]["rows"][key], b["coarse"]["rows"][key])
-    assert _same(a["temporal"]["paper"], b["temporal"]["paper"])
+    assert set(b["rows"]) == {"paper", "paper, 9 zones"} and "ablation" not in b and "targets" not in b
+    for row in b["rows"]:
+        assert _same(a["rows"][row], b["rows"][row])
+        for key in (f"{row}, full", f"{row}, coarse"):
+            assert _same(a["coarse"]["rows"][key], b["coarse"]["rows"][key])
+        assert _same(a["temporal"][row], b["temporal"][row])
     # The paper's own experiments are untouched by adding tofprox's detector.
     for name in ("true_positive", "roc"):
         assert _same(both.results[name], paper.results[name]), name

@@ -17,7 +17,7 @@ from tofprox.evaluate.config import EvalConfig
 from tofprox.evaluate.scenarios import Scenarios, stream_rng
 
 __all__ = ["SimBackend", "build_model", "subsample_model", "save_model", "load_model", "calibrate",
-           "detect", "detect_zones", "DetectorCache", "N_ZONES", "CENTRE_ZONE"]
+           "detect", "detect_zones", "margins", "run_margins", "DetectorCache", "N_ZONES", "CENTRE_ZONE"]
 
 #: Zones of the 3x3 map (zone z = histogram channel z + 1) and the detection (centre) zone, which
 #: the one-zone rows and the paper's eight experiments read.
@@ -84,41 +84,43 @@ class SimBackend:
 
         if zones not in (1, N_ZONES):
             raise ValueError(f"zones must be 1 or {N_ZONES}, got {zones}")
-        chans = (DETECTION_CHANNEL,) if zones == 1 else tuple(range(1, N_ZONES + 1))
-        centre = chans.index(DETECTION_CHANNEL)
         scene = self._scene(finish)
         power = self.power_state(power_up)
         n = len(q)
         truth = np.full(n, np.nan)
         has = scen.has_object if scen is not None else np.zeros(n, dtype=bool)
-        mean = np.zeros((n, len(chans), 128))
-        empty = np.flatnonzero(~has)
-        if empty.size:
-            mean[empty] = scene.render_mean(q[empty], chans, objects=(), power=power, ambient=lighting,
-                                            three_bounce=three_bounce)
-        rows = np.flatnonzero(has)
-        if rows.size:
-            placed = []
-            for i in rows:
-                # Within the zone's footprint along the arm (the paper's "along the robot arm"):
-                # centred on where the (yawed) boresight passes at that distance.
-                dist = float(scen.distance_m[i])
-                lateral = footprint_lateral(dist, scene.world.mount) if self.cfg["scene"]["in_footprint"] else 0.0
-                obj, gt = place_on_link(paper_object(str(scen.kind[i])), dist, float(scen.proximity_m[i]),
-                                        lateral=lateral, mount=scene.world.mount)
-                placed.append(obj)
-                truth[i] = gt
-            mean[rows] = scene.render_mean_rows(q[rows], placed, chans, power=power, ambient=lighting,
-                                                three_bounce=three_bounce)
-        counts = sample_counts(mean[:, centre], rng, n_frames)
+        empty, rows = np.flatnonzero(~has), np.flatnonzero(has)
+        placed = []
+        for i in rows:
+            # Within the zone's footprint along the arm (the paper's "along the robot arm"):
+            # centred on where the (yawed) boresight passes at that distance.
+            dist = float(scen.distance_m[i])
+            lateral = footprint_lateral(dist, scene.world.mount) if self.cfg["scene"]["in_footprint"] else 0.0
+            obj, gt = place_on_link(paper_object(str(scen.kind[i])), dist, float(scen.proximity_m[i]),
+                                    lateral=lateral, mount=scene.world.mount)
+            placed.append(obj)
+            truth[i] = gt
+
+        def mean_of(chans: tuple[int, ...]) -> np.ndarray:
+            mean = np.zeros((n, len(chans), 128))
+            if empty.size:
+                mean[empty] = scene.render_mean(q[empty], chans, objects=(), power=power,
+                                                ambient=lighting, three_bounce=three_bounce)
+            if rows.size:
+                mean[rows] = scene.render_mean_rows(q[rows], placed, chans, power=power,
+                                                    ambient=lighting, three_bounce=three_bounce)
+            return mean
+
+        # The centre zone is cast on its own, so that it is bit-identical to a one-zone render.
+        counts = sample_counts(mean_of((DETECTION_CHANNEL,))[:, 0], rng, n_frames)
         mm, _ = onchip_distances(counts[:, 0])
         out = {"truth_m": truth, "onchip_m": np.where(mm > 0, mm / 1000.0, np.nan)}
         if zones == 1:
             return {"counts": counts, **out}
-        others = [k for k in range(len(chans)) if k != centre]
-        every = np.empty((n, n_frames, len(chans), 128), dtype=counts.dtype)
-        every[:, :, centre] = counts
-        every[:, :, others] = sample_counts(mean[:, others], rng, n_frames)
+        others = [z for z in range(N_ZONES) if z != CENTRE_ZONE]
+        every = np.empty((n, n_frames, N_ZONES, 128), dtype=counts.dtype)
+        every[:, :, CENTRE_ZONE] = counts
+        every[:, :, others] = sample_counts(mean_of(tuple(z + 1 for z in others)), rng, n_frames)
         return {"zones": every, **out}
 
 
@@ -246,6 +248,37 @@ def detect(model: Any, calibration: Any, counts: np.ndarray, q: np.ndarray,
     det = (cache or DetectorCache()).get(model, calibration, params, detector, variant)
     batch = det.detect(np.asarray(counts), np.asarray(q))
     return {**_result(batch), "out_of_range": np.asarray(batch.out_of_range, dtype=bool)}
+
+
+def run_margins(p: np.ndarray, out_of_range: np.ndarray, c_values: list[int]) -> np.ndarray:
+    """``(N, C)``: per frame and run length c, the smallest over all runs of c consecutive bins
+    of the run's largest likelihood p; +inf out of range.
+
+    A detector flags a frame at (t, c) when some run of ≥ c consecutive bins has p < t (the
+    paper's rule, §IV-E, and tofprox's: :attr:`DetectionBatch.p`), i.e. exactly when this
+    margin is < t. One detection pass then gives the decision at every (t, c) of a search;
+    tests/evaluate/test_zones.py checks it against detecting at each point.
+    """
+    from numpy.lib.stride_tricks import sliding_window_view
+
+    p = np.where(np.isnan(p), np.inf, np.asarray(p, dtype=float))
+    out = np.empty((len(p), len(c_values)))
+    for k, c in enumerate(c_values):
+        if c > p.shape[1]:
+            out[:, k] = np.inf
+            continue
+        out[:, k] = sliding_window_view(p, int(c), axis=1).max(axis=-1).min(axis=1)
+    out[np.asarray(out_of_range, dtype=bool)] = np.inf
+    return out
+
+
+def margins(model: Any, calibration: Any, counts: np.ndarray, q: np.ndarray, params: dict[str, Any],
+            c_values: list[int], detector: str = "paper", variant: Any = None,
+            cache: DetectorCache | None = None) -> np.ndarray:
+    """:func:`run_margins` of one detection pass (``params``' t and c do not change p)."""
+    det = (cache or DetectorCache()).get(model, calibration, params, detector, variant)
+    batch = det.detect(np.asarray(counts), np.asarray(q))
+    return run_margins(batch.p, batch.out_of_range, c_values)
 
 
 def detect_zones(models: dict[int, Any], calibrations: dict[int, Any], zones: np.ndarray,

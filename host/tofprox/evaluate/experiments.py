@@ -277,21 +277,23 @@ MATCHED_FPR = 0.002
 
 
 def matched_operating_point(ctx: Context, model: Any, neg: Captures, target: float,
-                            c_values: list | None = None, run: Callable | None = None,
+                            c_values: list | None = None, margins: Callable | None = None,
                             **detect: Any) -> tuple[dict, list]:
     """The paper's tuning of (t, c), on robot-only captures only: over the grid t × c of the
     ``roc`` section (or t × ``c_values``), the most permissive point (highest robot-only FPR,
     then lowest c, then highest t) whose FPR is ≤ ``target``. No object capture is looked at, so
     the TPR reported there is a prediction. Falls back to the point of lowest FPR if none
-    reaches the target. ``detect``: passed to :meth:`Context.detect` (detector, variant);
-    ``run(caps, t=, c=)`` replaces that call (e.g. nine zones fused, :mod:`.rows`)."""
+    reaches the target. ``detect``: passed to :meth:`Context.margins` (detector, variant);
+    ``margins(caps, c_values)`` replaces that call (e.g. nine zones fused, :mod:`.rows`).
+    One detection pass gives the decision at every grid point (:func:`bridge.run_margins`)."""
     cfg = ctx.cfg["roc"]
-    run = run or (lambda caps, **p: ctx.detect(caps, model, **p, **detect))
+    cs = sorted(c_values or cfg["c_values"])
+    margins = margins or (lambda caps, c: ctx.margins(caps, model, c, **detect))
+    m = margins(neg, cs)
     grid = []
-    for c in sorted(c_values or cfg["c_values"]):
+    for k, c in enumerate(cs):
         for t in sorted(cfg["t_values"]):
-            det = run(neg, t=t, c=c)["detected"]
-            grid.append({"t": t, "c": c, "fpr": float(np.mean(det))})
+            grid.append({"t": t, "c": c, "fpr": float(np.mean(m[:, k] < t))})
     ok = [g for g in grid if g["fpr"] <= target]
     if ok:
         best = max(ok, key=lambda g: (g["fpr"], -g["c"], g["t"]))

@@ -22,7 +22,7 @@ import numpy as np
 from tofprox.evaluate.context import Captures, Context
 from tofprox.evaluate.experiments import MATCHED_FPR, matched_operating_point
 
-__all__ = ["Row", "rows", "runner", "matched_point"]
+__all__ = ["Row", "rows", "runner", "margins", "matched_point"]
 
 Run = Callable[..., dict[str, np.ndarray]]
 
@@ -61,6 +61,18 @@ def runner(ctx: Context, row: Row, subsample: int = 1, which: str = "main", vari
     return lambda caps, **p: ctx.detect_zones(caps, subsample, which, detector=row.detector, **p)
 
 
+def margins(ctx: Context, row: Row, subsample: int = 1, which: str = "main",
+            variant: Any = None) -> Callable[[Captures, list], np.ndarray]:
+    """``margins(caps, c_values)`` -> the row's decision margins (:meth:`Context.margins`,
+    :meth:`Context.zone_margins`): detected at (t, c_values[k]) exactly when ``< t``."""
+    if row.zones == 1:
+        model = ctx.model(subsample, which=which)
+        return lambda caps, cs: ctx.margins(caps, model, cs, which, row.detector, variant)
+    if variant is not None:
+        raise ValueError("feature variants are scored on the centre zone only")
+    return lambda caps, cs: ctx.zone_margins(caps, cs, subsample, which, row.detector)
+
+
 def matched_point(ctx: Context, row: Row, neg: Captures, subsample: int = 1, key: str = "robot_only",
                   c_values: list | None = None, variant: Any = None, variant_label: str = "") -> dict:
     """The row's matched (t, c) on the robot-only captures ``neg`` (named ``key``), remembered
@@ -68,6 +80,6 @@ def matched_point(ctx: Context, row: Row, neg: Captures, subsample: int = 1, key
     memo = (row, subsample, key, tuple(c_values or ()), variant_label)
     if memo not in ctx.matched:
         chosen, _ = matched_operating_point(ctx, None, neg, MATCHED_FPR, c_values=c_values,
-                                            run=runner(ctx, row, subsample, variant=variant))
+                                            margins=margins(ctx, row, subsample, variant=variant))
         ctx.matched[memo] = chosen
     return ctx.matched[memo]
