@@ -82,4 +82,6 @@ def test_a_run_rendered_by_worker_processes_equals_the_serial_run(tmp_path):
     for chunk in sorted((tmp_path / "serial" / "cache" / "tpr").glob("chunk-*.npz")):
         import numpy as np
         x, y = np.load(chunk), np.load(tmp_path / "pooled" / "cache" / "tpr" / chunk.name)
-        np.testing.assert_array_equal(x["counts"], y["counts"])
+        assert x.files == y.files and "zones" in x.files   # every zone of the object captures
+        for key in x.files:
+            np.testing.assert_array_equal(x[key], y[key])
