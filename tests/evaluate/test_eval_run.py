@@ -237,3 +237,17 @@ def test_cli_reports_a_missing_config_and_writes_nothing(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "nope.toml" in err and "does not exist" in err
     assert not out.exists()
+
+
+def test_fov_rows_at_their_matched_points_match_the_plotted_arrays(runs):
+    """The FoV experiment's 1-zone vs 9-zone rows: the plotted array's rows are the named rows
+    in order, and a nine-zone row's detections are accounted for zone by zone."""
+    _, whole, _, _ = runs
+    fov = whole.results["fov"]["matched"]
+    arr = np.load(whole.out / "results" / "fov.npz")["matched_by_proximity"]
+    assert fov["order"] == ["paper", "tofprox", "paper, 9 zones", "tofprox, 9 zones"]
+    for name, rates in zip(fov["order"], arr):
+        cell = fov["rows"][name]
+        assert list(rates) == [r["rate"] for r in cell["by_proximity_cm"].values()], name
+        if name.endswith("9 zones"):
+            assert sum(cell["detections_per_zone"]) == sum(r["k"] for r in cell["by_proximity_cm"].values())

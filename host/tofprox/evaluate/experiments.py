@@ -200,7 +200,8 @@ def _fov_matched(ctx: Context, caps: Captures, proxs: np.ndarray) -> Result:
             cell["detections_per_zone"] = [int((det["zone"] == z).sum()) for z in range(bridge.N_ZONES)]
         out[row.name] = cell
         rates.append([cell["by_proximity_cm"][f"{p * 100:g}"]["rate"] for p in proxs])
-    return {"rows": out}, {"matched_by_proximity": np.array(rates)}
+    # "order": the rows of matched_by_proximity (the result file sorts "rows" by name).
+    return {"rows": out, "order": list(out)}, {"matched_by_proximity": np.array(rates)}
 
 
 def nlos(ctx: Context) -> Result:

@@ -84,7 +84,7 @@ def plot_distance(num: Numbers, arr: Arrays, out: Path) -> list[Path]:
 
 def plot_fov(num: Numbers, arr: Arrays, out: Path) -> list[Path]:
     keys = [k for k in arr if k.startswith("heat_")]
-    names = list(num.get("matched", {}).get("rows", {}))
+    names = num.get("matched", {}).get("order", [])
     extra = 1 if names and "matched_by_proximity" in arr else 0
     fig, axes = plt.subplots(1, len(keys) + extra, figsize=(4 * (len(keys) + extra), 3.4),
                              squeeze=False, layout="constrained")
