@@ -34,8 +34,15 @@ from tofprox.evaluate.scenarios import (
     tpr_captures,
 )
 from tofprox.evaluate.store import OutputStore
+from tofprox.evaluate.zone_context import ZoneMixin
 
-__all__ = ["Context", "Captures", "Setup"]
+__all__ = ["Context", "Captures", "Setup", "ZONED_DATASETS"]
+
+#: Data sets rendered with every zone when ``[scene].zones`` is 9: what the nine-zone rows of
+#: ``side_by_side`` and ``fov`` read (their still sequences too). Every other data set, and the
+#: paper's eight experiments, read the centre zone only; in these data sets it is the same frame.
+ZONED_DATASETS = ("robot_only", "tpr", "fov", "ambient_halogen", "ambient_tpr_halogen",
+                  "reference_main", "reference_ambient", "calibration_main", "calibration_ambient")
 
 _WORKER_BACKENDS: dict[str, bridge.SimBackend] = {}
 
@@ -90,16 +97,25 @@ class Captures:
         Ground-truth distance from the sensor to the object's closest point, m (NaN: no object).
     onchip_m:
         ``(N, 2)`` the sensor's own two distance estimates for the zone, m (NaN: not reported).
+    zones:
+        ``(N, 9, 128)`` every zone of the same frames (zone z at index z; ``counts`` is zone 4),
+        or None when the data set was rendered with the centre zone only.
     """
 
     scen: Scenarios
     counts: np.ndarray
     truth_m: np.ndarray
     onchip_m: np.ndarray
+    zones: np.ndarray | None = None
+
+    def subset(self, keep: np.ndarray) -> "Captures":
+        """The captures selected by a boolean mask or an index array."""
+        return Captures(self.scen.subset(keep), self.counts[keep], self.truth_m[keep],
+                        self.onchip_m[keep], None if self.zones is None else self.zones[keep])
 
 
-class Context:
-    """Lazily rendered, cached inputs of the experiments.
+class Context(ZoneMixin):
+    """Lazily rendered, cached inputs of the experiments (every zone's: :class:`ZoneMixin`).
 
     Parameters
     ----------
@@ -121,6 +137,11 @@ class Context:
         self._models: dict[tuple, Any] = {}
         self._calibrations: dict[tuple, Any] = {}
         self._sweeps: dict[str, np.ndarray] = {}
+        self._zone_models: dict[tuple, dict[int, Any]] = {}
+        self._zone_calibrations: dict[str, dict[int, Any]] = {}
+        self.detectors = bridge.DetectorCache()
+        #: Matched operating points found so far ({key: point}, see side_by_side's rows).
+        self.matched: dict[tuple, dict] = {}
         self.sim = bridge.SimBackend(cfg)
         sc = cfg["scene"]
         self.setups = {
@@ -137,13 +158,21 @@ class Context:
 
     # -- rendering ----------------------------------------------------------------------------
 
+    def zones_of(self, name: str) -> int:
+        """Zones rendered for data set ``name``: ``[scene].zones`` for :data:`ZONED_DATASETS`
+        (and their still sequences), else 1."""
+        base = name.split("_seq")[0]
+        return int(self.cfg["scene"]["zones"]) if base in ZONED_DATASETS else 1
+
     def _render_chunked(self, name: str, q: np.ndarray, scen: Scenarios | None, *,
                         lighting: str, finish: str, power_up: int, three_bounce: bool,
                         n_frames: int, noise: str | None = None) -> dict[str, np.ndarray]:
         """Render rows in chunks, reusing chunks already in the cache; concatenates the chunks.
 
         ``noise`` names the Poisson noise stream (default: the data set's name); data sets that
-        share it differ only in what was rendered, not in the noise draw.
+        share it differ only in what was rendered, not in the noise draw. With nine zones
+        (:meth:`zones_of`) the result holds ``zones`` ``(N, F, 9, 128)`` and ``counts`` is its
+        centre zone (a view).
         """
         size = self.cfg["run"]["chunk"]
         n = len(q)
@@ -153,7 +182,7 @@ class Context:
         bar = tqdm(total=n, desc=f"render {name}", unit="capture", disable=not self.progress,
                    leave=False)
         kwargs = {"lighting": lighting, "finish": finish, "power_up": power_up,
-                  "three_bounce": three_bounce, "n_frames": n_frames}
+                  "three_bounce": three_bounce, "n_frames": n_frames, "zones": self.zones_of(name)}
 
         def job(i: int):
             rows = slice(i * size, min(n, (i + 1) * size))
@@ -167,7 +196,7 @@ class Context:
             for i in todo:  # in chunk order, so the store and the result are as in a serial run
                 parts[i] = futures[i].result()
                 self.store.save_chunk(name, i, parts[i])
-                bar.update(len(parts[i]["counts"]))
+                bar.update(len(parts[i]["truth_m"]))
         else:
             for i in todo:
                 qi, sub, names = job(i)
@@ -175,7 +204,10 @@ class Context:
                 self.store.save_chunk(name, i, parts[i])
                 bar.update(len(qi))
         bar.close()
-        return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+        out = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+        if "zones" in out:
+            out["counts"] = out["zones"][:, :, bridge.CENTRE_ZONE]
+        return out
 
     def close(self) -> None:
         """Shut the worker pool down (if one was started)."""
@@ -192,8 +224,9 @@ class Context:
             out = self._render_chunked(name, scen.q, scen, lighting=lighting, finish=setup.finish,
                                        power_up=setup.power_ups[1], three_bounce=three_bounce,
                                        n_frames=1, noise=noise)
+            zones = out["zones"][:, 0] if "zones" in out else None
             self._captures[name] = Captures(scen, out["counts"][:, 0, :], out["truth_m"],
-                                            out["onchip_m"])
+                                            out["onchip_m"], zones)
         return self._captures[name]
 
     def sequences(self, name: str, n_poses: int, n_frames: int) -> tuple[Captures, np.ndarray]:
@@ -212,8 +245,9 @@ class Context:
                                        power_up=setup.power_ups[1], three_bounce=three_bounce,
                                        n_frames=n_frames)
             rep = np.repeat(np.arange(n), n_frames)
+            zones = out["zones"].reshape(-1, *out["zones"].shape[2:]) if "zones" in out else None
             self._captures[key] = Captures(sub.subset(rep), out["counts"].reshape(-1, out["counts"].shape[-1]),
-                                           out["truth_m"][rep], out["onchip_m"][rep])
+                                           out["truth_m"][rep], out["onchip_m"][rep], zones)
         caps = self._captures[key]
         return caps, np.repeat(np.arange(len(caps.scen) // n_frames), n_frames)
 
@@ -261,8 +295,9 @@ class Context:
             return self.setups["main"]
         return self.setups[which]
 
-    def _sweep(self, setup: Setup) -> np.ndarray:
-        """Reference sweep frames ``(P, F, 128)`` on the full grid."""
+    def _sweep(self, setup: Setup) -> dict[str, np.ndarray]:
+        """Reference sweep frames on the full grid: ``counts`` ``(P, F, 128)`` (centre zone) and,
+        with nine zones, ``zones`` ``(P, F, 9, 128)``."""
         if setup.name not in self._sweeps:
             cfg = self.cfg
             out = self._render_chunked(f"reference_{setup.name}", grid_poses(cfg), None,
@@ -270,7 +305,7 @@ class Context:
                                        power_up=setup.power_ups[0],
                                        three_bounce=setup.three_bounce,
                                        n_frames=cfg["reference"]["n_frames"])
-            self._sweeps[setup.name] = out["counts"]
+            self._sweeps[setup.name] = out
         return self._sweeps[setup.name]
 
     def model(self, subsample: int = 1, preprocess: bool = True, which: str = "main") -> Any:
@@ -283,7 +318,7 @@ class Context:
             if path.exists():
                 model = bridge.load_model(path)
             else:
-                model = bridge.build_model(grid_poses(self.cfg), self._sweep(setup),
+                model = bridge.build_model(grid_poses(self.cfg), self._sweep(setup)["counts"],
                                            self.cfg.grid_rad(), preprocess=preprocess,
                                            boot_counter=setup.power_ups[0])
                 bridge.save_model(model, path)
@@ -304,16 +339,17 @@ class Context:
         setup = self._setup(which)
         key = (setup.name, preprocess)
         if key not in self._calibrations:
-            cfg = self.cfg
-            out = self._render_chunked(f"calibration_{setup.name}", grid_poses(cfg)[:1], None,
-                                       lighting=setup.lighting, finish=setup.finish,
-                                       power_up=setup.power_ups[1],
-                                       three_bounce=setup.three_bounce,
-                                       n_frames=cfg["reference"]["calibration_frames"])
             model = self.model(preprocess=preprocess, which=which)
-            self._calibrations[key] = bridge.calibrate(model, out["counts"][0],
+            self._calibrations[key] = bridge.calibrate(model, self._calibration_frames(setup)["counts"][0],
                                                        setup.power_ups[1])
         return self._calibrations[key]
+
+    def _calibration_frames(self, setup: Setup) -> dict[str, np.ndarray]:
+        """The calibration frames at J_1 (test power-up, reference lighting), as rendered."""
+        return self._render_chunked(f"calibration_{setup.name}", grid_poses(self.cfg)[:1], None,
+                                    lighting=setup.lighting, finish=setup.finish,
+                                    power_up=setup.power_ups[1], three_bounce=setup.three_bounce,
+                                    n_frames=self.cfg["reference"]["calibration_frames"])
 
     # -- detection ----------------------------------------------------------------------------
 
@@ -342,9 +378,21 @@ class Context:
             ``distance_m`` (N,) closest detection, NaN when nothing was detected;
             ``detected`` (N,) bool; ``out_of_range`` (N,) bool.
         """
-        m = self.cfg["method"]
-        full = {"t": m["t"], "c": m["c"], "interpolation": m["interpolation"]}
-        full.update(params)
+        full = self._params(params)
         calib = self.calibration(which, full.get("preprocess", True))
         return bridge.detect(model, calib, caps.counts, caps.scen.q, full,
-                             detector=detector or self.detector(), variant=variant)
+                             detector=detector or self.detector(), variant=variant,
+                             cache=self.detectors)
+
+    def margins(self, caps: Captures, model: Any, c_values: list[int], which: str = "main",
+                detector: str | None = None, variant: Any = None) -> np.ndarray:
+        """``(N, C)`` decision margins of :meth:`detect` (:func:`bridge.run_margins`): the frame
+        is detected at (t, c_values[k]) exactly when ``margins[:, k] < t``."""
+        full = self._params({})
+        return bridge.margins(model, self.calibration(which), caps.counts, caps.scen.q, full, c_values,
+                              detector=detector or self.detector(), variant=variant, cache=self.detectors)
+
+    def _params(self, params: dict[str, Any]) -> dict[str, Any]:
+        """The configured method parameters with ``params`` overriding them."""
+        m = self.cfg["method"]
+        return {"t": m["t"], "c": m["c"], "interpolation": m["interpolation"], **params}
