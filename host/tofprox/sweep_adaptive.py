@@ -8,10 +8,14 @@ progress are the uniform sweep's (:func:`tofprox.sweep.run_sweep`):
 1. round 0: every ``coarse_every``-th node per joint, plus the last node of each joint (so the
    coarse set spans the whole range and no query inside the grid is out of range);
 2. after each round, every stored pose's mean and variance over the detection bins is computed
-   and its leave-one-out error (:mod:`tofprox.method._loo`, with the interpolant tofprox's
+   and its leave-one-out error E (:mod:`tofprox.method._loo`, with the interpolant tofprox's
    detector chooses per node, :mod:`tofprox.method._expected`: the error it folds into its
-   variance) is found; each unsampled candidate scores
-   the error predicted at it (``g(w) * sum_bins blend(E)``, 0 at the nodes, largest mid-simplex);
+   variance) is found. What makes a false positive (or, folded into the variance, costs
+   sensitivity) is that error *relative to the bin's noise*, so each node's error is
+   ``e = sum_bins E / max(V, floor)`` (the detector's variance floor): a squared error of 100
+   counts² is nothing on the robot's 10⁴-count peak and everything in an empty bin. Each
+   unsampled candidate scores the error predicted at it, ``g(w) * blend(e)`` (0 at the nodes,
+   largest mid-simplex);
 3. the ``batch`` best candidates, at most one per simplex of the current triangulation, are the
    next round, visited in serpentine order; until ``budget`` poses are stored or no candidate
    scores above 0.
@@ -31,7 +35,7 @@ import numpy as np
 from tofprox.errors import ConfigError
 from tofprox.sweep import SweepPlan, check_plan, run_sweep
 
-__all__ = ["AdaptiveSettings", "coarse_nodes", "next_round", "run_adaptive_sweep"]
+__all__ = ["AdaptiveSettings", "coarse_nodes", "next_round", "plan_rounds", "run_adaptive_sweep"]
 
 
 @dataclass(frozen=True)
@@ -56,7 +60,7 @@ def coarse_nodes(count: tuple[int, ...], every: int) -> list[int]:
 
 
 def next_round(nodes: np.ndarray, sampled: list[int], stats: dict[int, tuple], n: int,
-               levels: int = 128) -> list[int]:
+               levels: int = 128, var_floor: float = 0.0) -> list[int]:
     """The next ``n`` candidates (flat fine-grid indices) by predicted interpolation error.
 
     Parameters
@@ -64,6 +68,8 @@ def next_round(nodes: np.ndarray, sampled: list[int], stats: dict[int, tuple], n
     nodes : (P_fine, d) joint values of every fine-grid node, rad.
     sampled : flat indices already stored.
     stats : {index: (mean (b,), var (b,), n_frames)} over the detection bins of each stored pose.
+    var_floor : the detector's variance floor in the units of ``var`` (keeps bins of zero
+        variance from dividing by zero; :func:`variance_floor`).
     """
     from scipy.spatial import Delaunay
 
@@ -77,7 +83,7 @@ def next_round(nodes: np.ndarray, sampled: list[int], stats: dict[int, tuple], n
     F = np.array([stats[i][2] for i in idx])
     E = ExpectedTable(M, V, F, J, None, displacement=True, interpolation_variance=True,
                       levels=levels).loo_error
-    e_node = E.sum(axis=1)
+    e_node = (E / np.maximum(V, max(var_floor, np.finfo(float).tiny))).sum(axis=1)
     todo = np.setdiff1d(np.arange(len(nodes)), idx)
     if not len(todo):
         return []
@@ -102,16 +108,46 @@ def next_round(nodes: np.ndarray, sampled: list[int], stats: dict[int, tuple], n
     return sorted(chosen)
 
 
-def _pose_stats(store, joints: tuple[int, ...], params) -> dict[int, tuple]:
+def variance_floor(params, scale_counts: float) -> float:
+    """The detector's variance floor in model units (``floor_counts² / scale²``, as
+    :class:`tofprox.method.ReferenceModel` and the detectors convert it)."""
+    return float(params.variance_floor_counts2) / (scale_counts * scale_counts)
+
+
+def plan_rounds(nodes: np.ndarray, count: tuple[int, ...], adaptive: AdaptiveSettings,
+                stats_of, var_floor: float) -> list[list[int]]:
+    """Every round of an adaptive sweep whose poses' statistics are known in advance.
+
+    ``stats_of(i)`` gives ``(mean, var, n_frames)`` of fine-grid node ``i`` over the detection
+    bins. The rounds are the ones :func:`run_adaptive_sweep` visits when its poses give those
+    statistics: the evaluation and tools plan on an already rendered full-grid sweep with this
+    (and the test checks the two agree on a simulated sweep).
+    """
+    budget = min(adaptive.budget, len(nodes))
+    rounds = [coarse_nodes(count, adaptive.coarse_every)]
+    done = list(rounds[0])
+    while len(done) < budget:
+        new = next_round(nodes, sorted(done), {i: stats_of(i) for i in done},
+                         min(adaptive.batch, budget - len(done)), var_floor=var_floor)
+        if not new:
+            break
+        rounds.append(new)
+        done += new
+    return rounds
+
+
+def _pose_stats(store, params) -> tuple[dict[int, tuple], float]:
+    """``({pose_index: (mean, var, n_frames)} over the detection bins, variance floor)``."""
     from tofprox.method._model import pose_statistics
 
     w0 = params.window[0]
     t0, t1 = params.detection_bins
-    out = {}
+    out, scales = {}, []
     for pose_index, _q, hists in store.poses():
-        mean, var, _ = pose_statistics(np.asarray(hists), params)
+        mean, var, scale = pose_statistics(np.asarray(hists), params)
         out[int(pose_index)] = (mean[t0 - w0:t1 - w0 + 1], var[t0 - w0:t1 - w0 + 1], len(hists))
-    return out
+        scales.append(scale)
+    return out, variance_floor(params, float(np.median(np.concatenate(scales))))
 
 
 def run_adaptive_sweep(plan: SweepPlan, robot, sensor, store, clock, adaptive: AdaptiveSettings,
@@ -144,8 +180,9 @@ def run_adaptive_sweep(plan: SweepPlan, robot, sensor, store, clock, adaptive: A
             if not rounds:
                 new = coarse_nodes(grid.count, adaptive.coarse_every)
             else:
-                new = next_round(nodes, sorted(done), _pose_stats(store, grid.joints, params),
-                                 min(adaptive.batch, budget - len(done)))
+                stats, floor = _pose_stats(store, params)
+                new = next_round(nodes, sorted(done), stats, min(adaptive.batch, budget - len(done)),
+                                 var_floor=floor)
             if not new:
                 break
             rounds.append(new)

@@ -175,8 +175,10 @@ FULL: dict[str, Any] = {
     # The paper's method and tofprox's detector on the same frames, each at its own operating
     # point matched on robot-only captures (FPR <= 0.002). Temporal rows: `sequence_poses` still
     # poses (taken from the robot-only and the object captures) rendered `sequence_frames` times;
-    # coarse rows: the reference grid sub-sampled by `coarse_subsample` (15° -> 30°).
-    "side_by_side": {"sequence_poses": 200, "sequence_frames": 8, "coarse_subsample": 2},
+    # coarse rows: the reference grid sub-sampled by `coarse_subsample` (15° -> 30°); adaptive
+    # rows: an adaptive sweep of `adaptive_budget` of the grid's poses (0: no adaptive rows).
+    "side_by_side": {"sequence_poses": 200, "sequence_frames": 8, "coarse_subsample": 2,
+                     "adaptive_budget": 230},
     "experiments": {"run": list(EXPERIMENTS)},
 }
 
@@ -189,7 +191,7 @@ QUICK: dict[str, Any] = {
     "true_positive": {"n_captures": 110},
     "fov": {"distances_cm": [3.0, 10.0, 17.0, 24.0], "repeats": 2},
     "ambient": {"n_poses": 40, "reference_subsample": 1},
-    "side_by_side": {"sequence_poses": 30},
+    "side_by_side": {"sequence_poses": 30, "adaptive_budget": 100},
 }
 
 PRESETS: dict[str, dict[str, Any]] = {"full": {}, "quick": QUICK}
@@ -298,6 +300,7 @@ def _validate(cfg: dict[str, Any]) -> None:
     _num(sbs, "sequence_poses", "side_by_side", 1, 10**5, integer=True)
     _num(sbs, "sequence_frames", "side_by_side", 1, 64, integer=True)
     _num(sbs, "coarse_subsample", "side_by_side", 1, 12, integer=True)
+    _num(sbs, "adaptive_budget", "side_by_side", 0, 10**6, integer=True)
     sd = cfg["self_detection"]
     _num(sd, "n_poses", "self_detection", 1, 10**6, integer=True)
     subs = _num_list(sd, "subsample", "self_detection", None, 1, 100, integer=True)

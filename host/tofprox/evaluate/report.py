@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from tofprox.evaluate.adaptive import report_lines as adaptive_report
 from tofprox.evaluate.paper import PAPER
 
 __all__ = ["render_report", "fmt_rate"]
@@ -216,6 +217,7 @@ def _side_by_side(n: dict) -> list[str]:
               "| detector, grid | operating point | TPR | FPR | distance MAE (cm) |", "|---|---|---|---|---|"]
     for name, r in c["rows"].items():
         lines.append(f"| {name} | {_op(r)} | {fmt_rate(r['tpr'])} | {fmt_rate(r['fpr'], 4)} | {_mae(r)} |")
+    lines += adaptive_report(n.get("adaptive"))                      # tofprox.evaluate.adaptive
     if "ablation" in n:
         lines += ["", "Ablation of tofprox's detector (c fixed, t matched on robot-only captures):", "",
                   "| features | t | TPR | FPR | distance MAE (cm) |", "|---|---|---|---|---|"]

@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from tofprox.evaluate.adaptive import adaptive_rows, adaptive_target
 from tofprox.evaluate.context import Captures, Context
 from tofprox.evaluate.experiments import MATCHED_FPR, matched_operating_point
 from tofprox.evaluate.metrics import mean_abs_error, rate
@@ -115,6 +116,7 @@ def side_by_side(ctx: Context) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
                                              variant=v)
                                for label, v in ablation_variants().items()}
     numbers["temporal"] = _temporal(ctx, rows)
+    numbers["adaptive"] = adaptive_rows(ctx, numbers)      # 15° grid vs adaptive sweep (adaptive.py)
     if set(methods) == {"paper", "tofprox"}:
         numbers["targets"] = targets(numbers)
     arrays = {"tpr_fpr": np.array([[r["tpr"]["rate"], r["fpr"]["rate"]] for r in rows.values()])}
@@ -141,4 +143,5 @@ def targets(n: dict[str, Any]) -> dict[str, dict[str, Any]]:
         "coarse-grid tofprox TPR − full-grid paper TPR (points)": {
             "value": (tc["tpr"]["rate"] - pf["tpr"]["rate"]) * 100, "goal": "≥ 0 (both matched)",
             "met": bool(tc["reached"] and tc["tpr"]["rate"] >= pf["tpr"]["rate"])},
+        **adaptive_target(n),
     }
