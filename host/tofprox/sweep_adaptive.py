@@ -136,8 +136,10 @@ def plan_rounds(nodes: np.ndarray, count: tuple[int, ...], adaptive: AdaptiveSet
     return rounds
 
 
-def _pose_stats(store, params) -> tuple[dict[int, tuple], float]:
-    """``({pose_index: (mean, var, n_frames)} over the detection bins, variance floor)``."""
+def _pose_stats(store, params, coarse: list[int]) -> tuple[dict[int, tuple], float]:
+    """``({pose_index: (mean, var, n_frames)} over the detection bins, variance floor)``; the
+    floor's count scale is the median L1 norm of the ``coarse`` round's frames, so every round
+    (and a resumed sweep) uses the same floor."""
     from tofprox.method._model import pose_statistics
 
     w0 = params.window[0]
@@ -146,7 +148,8 @@ def _pose_stats(store, params) -> tuple[dict[int, tuple], float]:
     for pose_index, _q, hists in store.poses():
         mean, var, scale = pose_statistics(np.asarray(hists), params)
         out[int(pose_index)] = (mean[t0 - w0:t1 - w0 + 1], var[t0 - w0:t1 - w0 + 1], len(hists))
-        scales.append(scale)
+        if int(pose_index) in coarse:
+            scales.append(scale)
     return out, variance_floor(params, float(np.median(np.concatenate(scales))))
 
 
@@ -180,7 +183,7 @@ def run_adaptive_sweep(plan: SweepPlan, robot, sensor, store, clock, adaptive: A
             if not rounds:
                 new = coarse_nodes(grid.count, adaptive.coarse_every)
             else:
-                stats, floor = _pose_stats(store, params)
+                stats, floor = _pose_stats(store, params, set(rounds[0]))
                 new = next_round(nodes, sorted(done), stats, min(adaptive.batch, budget - len(done)),
                                  var_floor=floor)
             if not new:

@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: MIT
-"""Adaptive reference sweep: refinement goes where the error is, and kill + --resume loses and
-duplicates nothing (end to end on the simulator through ``tofprox sweep --adaptive``)."""
+"""Adaptive reference sweep: refinement goes where the error is relative to the noise, kill +
+--resume loses and duplicates nothing (end to end on the simulator through ``tofprox sweep
+--adaptive``), and the planner the evaluation runs on rendered frames visits the same poses."""
 
 import os
 import signal
@@ -16,7 +17,10 @@ from tofprox.cli import main
 from tofprox.errors import ConfigError
 from tofprox.method import ReferenceModel
 from tofprox.store import CaptureStore
-from tofprox.sweep_adaptive import coarse_nodes, next_round
+from tofprox.sweep import Grid
+from tofprox.method import DetectionParams
+from tofprox.sweep_adaptive import (AdaptiveSettings, _pose_stats, coarse_nodes, next_round,
+                                     plan_rounds)
 
 
 def _stored(path) -> int:
@@ -53,6 +57,24 @@ def test_refinement_goes_where_the_peak_moves_fast():
     assert (nodes[new, 0] > 3).all(), nodes[new]
 
 
+def test_refinement_weighs_the_error_by_the_bins_noise():
+    # The return moves 4 bins per node on both halves (x < 6 and x > 6), with the same squared
+    # interpolation error in counts; on the x < 6 half the bins are 100x noisier, so the same
+    # error is 100x fewer sigmas there: every new pose belongs to the quiet half.
+    xs, ys = np.meshgrid(np.arange(13.0), np.arange(13.0), indexing="ij")
+    nodes = np.stack([xs.ravel(), ys.ravel()], axis=1)
+    bins = np.arange(66.0)
+
+    def profile(x, y):
+        return np.exp(-0.5 * ((bins - (20.0 + 4.0 * x + 0.2 * y)) / 1.2) ** 2)
+
+    sampled = coarse_nodes((13, 13), 3)
+    stats = {i: (profile(*nodes[i]), np.full(66, 1.0 if nodes[i, 0] < 6 else 0.01), 10 ** 6)
+             for i in sampled}
+    new = next_round(nodes, sampled, stats, 6, var_floor=1e-6)
+    assert len(new) == 6 and (nodes[new, 0] > 6).all(), nodes[new]
+
+
 def test_adaptive_sweep_kill_and_resume(tmp_path, small_config):
     # candidates: the 7 x 7 x 5 = 245 nodes of a 15° grid; coarse grid 3 x 3 x 3 = 27; budget 60
     cfg = small_config(start=(-120, -60, -30), stop=(-30, 30, 30), step=(15, 15, 15), n_frames=4)
@@ -85,6 +107,14 @@ def test_adaptive_sweep_kill_and_resume(tmp_path, small_config):
     for i, h in before.items():
         np.testing.assert_array_equal(poses[i], h)            # nothing recorded was lost
     assert all(h.shape == (4, 128) for h in poses.values())
+    # The evaluation plans on rendered frames (plan_rounds): given the frames this sweep stored,
+    # it chooses the very rounds the sweep visited.
+    with CaptureStore(out, readonly=True) as st:
+        stats, floor = _pose_stats(st, DetectionParams(), set(rounds[0]))
+        grid = Grid(**{k: tuple(v) for k, v in st.meta["grid"].items()})
+    assert grid.count == (7, 7, 5)
+    nodes = np.stack([grid.q_of(i)[list(grid.joints)] for i in range(grid.n_poses)])
+    assert plan_rounds(nodes, grid.count, AdaptiveSettings(budget=60), stats.__getitem__, floor) == rounds
     assert model.grid is None and model.J.shape == (60, 3)    # scattered model of the stored poses
     other = ["--adaptive", "--budget", "70", "--no-progress"]
     assert main(["sweep", "--config", str(cfg), "-o", str(out), "--resume", *other]) == 1  # refused
