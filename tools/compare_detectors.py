@@ -43,35 +43,38 @@ def render(scene, q, objects_rows, power, ambient, rng):
 
 def adaptive_model(scene, power, args, rng):
     """``(coarse, adaptive)`` scattered models: the adaptive planner's coarse grid alone, and after
-    its refinement rounds up to the budget, over the paper's 15° grid (rounds run on rendered
-    frames; the test frames above stay inside the coarse grid's range, which is the 15° grid's)."""
+    its refinement rounds up to the budget (:func:`tofprox.sweep_adaptive.plan_rounds`, what
+    ``tofprox sweep --adaptive`` visits), over the paper's 15° grid; each pose is rendered when
+    the planner first asks for it (the test frames above stay inside the coarse grid's range,
+    which is the 15° grid's)."""
     from tofprox.method._model import pose_statistics
     from tofprox.method._params import DetectionParams
     from tofprox.sim import REFERENCE_GRID, reference_grid, sample_counts
-    from tofprox.sweep_adaptive import AdaptiveSettings, coarse_nodes, next_round
+    from tofprox.sweep_adaptive import AdaptiveSettings, plan_rounds, variance_floor
 
-    settings = AdaptiveSettings(budget=args.adaptive_budget)
     qall = reference_grid(grid=REFERENCE_GRID)
-    nodes = qall[:, REFERENCE_GRID["joints"]]
     params = DetectionParams()
-    hists, stats = {}, {}
+    w0, (t0, t1) = params.window[0], params.detection_bins
+    hists, stats, scales = {}, {}, []
 
-    def capture(idx):
-        mean = scene.render_mean(qall[idx], power=power, ambient=args.lighting)[:, 0]
-        for i, h in zip(idx, sample_counts(mean, rng, args.ref_frames)):
-            hists[i] = h
-            m, v, _ = pose_statistics(h, params)
-            stats[i] = (m[14:], v[14:], len(h))
+    def stats_of(i):
+        if i not in stats:
+            mean = scene.render_mean(qall[i:i + 1], power=power, ambient=args.lighting)[:, 0]
+            hists[i] = sample_counts(mean, rng, args.ref_frames)[0]
+            m, v, scale = pose_statistics(hists[i], params)
+            stats[i] = (m[t0 - w0:t1 - w0 + 1], v[t0 - w0:t1 - w0 + 1], len(hists[i]))
+            scales.append(scale)
+        return stats[i]
 
-    capture(coarse_nodes(tuple(REFERENCE_GRID["count"]), settings.coarse_every))
-    models = [_scattered(qall, hists, "coarse grid only,")]
-    while len(hists) < settings.budget:
-        new = next_round(nodes, sorted(hists), stats, min(settings.batch, settings.budget - len(hists)))
-        if not new:
-            break
-        capture(new)
-    models.append(_scattered(qall, hists, "adaptive,"))
-    return models
+    coarse = plan_rounds(qall[:, REFERENCE_GRID["joints"]], tuple(REFERENCE_GRID["count"]),
+                         AdaptiveSettings(budget=1), stats_of, 0.0)[0]
+    for i in coarse:
+        stats_of(i)
+    floor = variance_floor(params, float(np.median(np.concatenate(scales))))  # the coarse round's
+    rounds = plan_rounds(qall[:, REFERENCE_GRID["joints"]], tuple(REFERENCE_GRID["count"]),
+                         AdaptiveSettings(budget=args.adaptive_budget), stats_of, floor)
+    return [_scattered(qall, {i: hists[i] for i in coarse}, "coarse grid only,"),
+            _scattered(qall, {i: hists[i] for r in rounds for i in r}, "adaptive,")]
 
 
 def _scattered(qall, hists, label):
