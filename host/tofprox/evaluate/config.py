@@ -191,7 +191,7 @@ QUICK: dict[str, Any] = {
     "true_positive": {"n_captures": 110},
     "fov": {"distances_cm": [3.0, 10.0, 17.0, 24.0], "repeats": 2},
     "ambient": {"n_poses": 40, "reference_subsample": 1},
-    "side_by_side": {"sequence_poses": 30, "adaptive_budget": 100},
+    "side_by_side": {"sequence_poses": 30, "adaptive_budget": 60},
 }
 
 PRESETS: dict[str, dict[str, Any]] = {"full": {}, "quick": QUICK}
