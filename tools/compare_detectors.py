@@ -73,8 +73,11 @@ def adaptive_model(scene, power, args, rng):
     floor = variance_floor(params, float(np.median(np.concatenate(scales))))  # the coarse round's
     rounds = plan_rounds(qall[:, REFERENCE_GRID["joints"]], tuple(REFERENCE_GRID["count"]),
                          AdaptiveSettings(budget=args.adaptive_budget), stats_of, floor)
+    planned = [i for r in rounds for i in r]
+    for i in planned:                   # the last round's poses: planned, not yet captured
+        stats_of(i)
     return [_scattered(qall, {i: hists[i] for i in coarse}, "coarse grid only,"),
-            _scattered(qall, {i: hists[i] for r in rounds for i in r}, "adaptive,")]
+            _scattered(qall, {i: hists[i] for i in planned}, "adaptive,")]
 
 
 def _scattered(qall, hists, label):
