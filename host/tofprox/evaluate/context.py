@@ -385,10 +385,11 @@ class Context(ZoneMixin):
                              cache=self.detectors)
 
     def margins(self, caps: Captures, model: Any, c_values: list[int], which: str = "main",
-                detector: str | None = None, variant: Any = None) -> np.ndarray:
+                detector: str | None = None, variant: Any = None, **params: Any) -> np.ndarray:
         """``(N, C)`` decision margins of :meth:`detect` (:func:`bridge.run_margins`): the frame
-        is detected at (t, c_values[k]) exactly when ``margins[:, k] < t``."""
-        full = self._params({})
+        is detected at (t, c_values[k]) exactly when ``margins[:, k] < t``. ``params``: as for
+        :meth:`detect` (e.g. ``interpolation``); t and c there do not change the margins."""
+        full = self._params(params)
         return bridge.margins(model, self.calibration(which), caps.counts, caps.scen.q, full, c_values,
                               detector=detector or self.detector(), variant=variant, cache=self.detectors)
 

@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from tofprox.evaluate.adaptive import adaptive_rows, adaptive_target
 from tofprox.evaluate.context import Captures, Context
 from tofprox.evaluate.experiments import MATCHED_FPR
 from tofprox.evaluate.metrics import mean_abs_error, rate
@@ -150,6 +151,7 @@ def side_by_side(ctx: Context) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
                                              variant_label=label)
                                for label, v in ablation_variants().items()}
     numbers["temporal"] = _temporal(ctx, scored, specs)
+    numbers["adaptive"] = adaptive_rows(ctx, numbers)      # 15° grid vs adaptive sweep (adaptive.py)
     if set(methods) == {"paper", "tofprox"}:
         numbers["targets"] = {label: targets(numbers, mine, theirs)
                               for label, mine, theirs in TARGET_PAIRS if mine in scored}
@@ -178,4 +180,5 @@ def targets(n: dict[str, Any], mine: str = "tofprox", theirs: str = "paper") -> 
         "coarse-grid tofprox TPR − full-grid paper TPR (points)": {
             "value": (tc["tpr"]["rate"] - pf["tpr"]["rate"]) * 100, "goal": "≥ 0 (both matched)",
             "met": bool(tc["reached"] and tc["tpr"]["rate"] >= pf["tpr"]["rate"])},
+        **adaptive_target(n),
     }
