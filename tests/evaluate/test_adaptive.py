@@ -9,6 +9,7 @@ import pytest
 from tofprox.evaluate import config_from_dict
 from tofprox.evaluate.adaptive import adaptive_model, adaptive_rows, adaptive_target, report_lines
 from tofprox.evaluate.context import Context
+from tofprox.evaluate.rows import Row
 from tofprox.evaluate.side_by_side import _score
 from tofprox.evaluate.store import OutputStore
 from tofprox.method import ReferenceModel
@@ -38,7 +39,7 @@ def test_adaptive_model_is_the_model_of_the_planned_poses(ctx):
     assert 0 in rounds[0] and np.array_equal(model.j1, full.j1)
     # The same statistics as a model built from scratch from those poses' rendered frames.
     idx = sorted(planned)
-    frames = ctx._sweep(ctx.setups["main"])[idx]
+    frames = ctx._sweep(ctx.setups["main"])["counts"][idx]
     ref = ReferenceModel.from_arrays(full.J[idx], frames, joint_indices=full.joint_indices, grid=None)
     np.testing.assert_array_equal(model.J, ref.J)
     np.testing.assert_allclose(model.M, ref.M, rtol=1e-12, atol=0)
@@ -49,7 +50,7 @@ def test_adaptive_rows_are_matched_on_the_same_captures(ctx):
     pos, neg = ctx.captures("tpr"), ctx.captures("robot_only")
     # The full grid's rows are side_by_side's, passed through; the paper's is scored here (the
     # tofprox detector's full-grid search is the side-by-side test's cost, not this one's).
-    paper_full = _score(ctx, ctx.model(), pos, neg, detector="paper")
+    paper_full = _score(ctx, Row("paper"), pos, neg)
     numbers = {"methods": ["paper", "tofprox"], "rows": {"paper": paper_full, "tofprox": paper_full}}
     a = adaptive_rows(ctx, numbers)
     numbers["adaptive"] = a
