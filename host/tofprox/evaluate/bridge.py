@@ -302,10 +302,12 @@ def detect_zones(models: dict[int, Any], calibrations: dict[int, Any], zones: np
         ``(N, 9)`` bool, each zone's own decision; ``out_of_range`` (N,) bool, a pose outside
         the reference grid (every zone shares the grid).
     """
-    from tofprox.method import ZoneFusion
+    from tofprox.method import TofproxParams, ZoneFusion
 
     cache = cache or DetectorCache()
-    dets = {z: cache.get(models[z], calibrations[z], params, detector) for z in models}
+    # tofprox's detector reads zone z's own planar bin->metre map (the paper's method has one map).
+    dets = {z: cache.get(models[z], calibrations[z], params, detector,
+                         TofproxParams(zone=int(z)) if detector == "tofprox" else None) for z in models}
     fused = ZoneFusion(dets).detect(np.asarray(zones), np.asarray(q))
     per = np.zeros((len(q), N_ZONES), dtype=bool)
     for z, b in fused.per_zone.items():

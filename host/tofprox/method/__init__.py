@@ -42,8 +42,8 @@ from tofprox.method._select import DEFAULT_DETECTOR, DETECTORS, make_detector
 from tofprox.method._temporal import (LATENCY_PRESETS, FilteredDetection, KOfN, KOfNDetector, k_of_n,
                                      parse_k_of_n)
 from tofprox.method._tofprox import TofproxDetector
-from tofprox.method._tofprox_params import (FEATURES, PLANAR_MAP, PLANAR_MAP_GAUSSIAN, TofproxParams,
-                                            ablation_variants)
+from tofprox.method._tofprox_params import (FEATURES, PLANAR_MAP, PLANAR_MAP_GAUSSIAN, ZONE_PLANAR_MAPS,
+                                            ZONE_PLANAR_MAPS_GAUSSIAN, TofproxParams, ablation_variants)
 from tofprox.method._validate import InvalidInputError
 from tofprox.method._zones import N_ZONES, FusedBatch, FusedDetection, ZoneFusion
 
@@ -61,6 +61,8 @@ __all__ = [
     "ZoneFusion",
     "PLANAR_MAP",
     "PLANAR_MAP_GAUSSIAN",
+    "ZONE_PLANAR_MAPS",
+    "ZONE_PLANAR_MAPS_GAUSSIAN",
     "TofproxDetector",
     "TofproxParams",
     "ablation_variants",

@@ -15,11 +15,10 @@ import numpy as np
 
 from tofprox.method._distance_fit import cross_validate_bin_distance, fit_bin_distance, peak_positions
 from tofprox.method._params import BinDistanceMap, DetectionParams
+from tofprox.method._tofprox_params import CENTRE_ZONE
 
 __all__ = ["planar_distance_report", "CENTRE_ZONE", "EVAL_RANGE_M", "PEAK_METHODS"]
 
-#: Zone index (0-based of 9; sensor channel 5) of the centre zone.
-CENTRE_ZONE = 4
 #: Evaluation range of the headline figures (m): below 5 cm the plane's peak lies in or before
 #: the trimmed-away bins and the centre zone has few counts (sensor-model.md §11).
 EVAL_RANGE_M = (0.05, 0.40)

@@ -33,7 +33,7 @@ from tofprox.method._params import N_BINS
 from tofprox.method._peaks import subbin_peaks
 from tofprox.method._preprocess import kde_mode, kde_mode_1d, remove_ambient
 from tofprox.method._results import Detection, DetectionBatch, Segment, SegmentTable, _new_detection
-from tofprox.method._tofprox_params import TofproxParams
+from tofprox.method._tofprox_params import TofproxParams, detection_zone
 from tofprox.method._validate import (InvalidInputError, as_histogram, as_histograms, as_joint_states,
                                       joint_state_values)
 
@@ -83,7 +83,8 @@ class TofproxDetector:
         scale = model.scale_counts if base.preprocess else 1.0
         self.variance_floor = base.variance_floor_counts2 / (scale * scale)
         self._z = z_threshold(base.t)
-        self._to_m = params.bin_to_distance.distance_m
+        self.zone = detection_zone(model, params.zone)
+        self._to_m = params.distance_map(self.zone).distance_m
         self._peak_method = params.peak_method
         self._calib_w = None if self.calibration is None else self.calibration.h_calib[self._window]
 

@@ -33,7 +33,12 @@ from dataclasses import dataclass, field, replace
 from tofprox.errors import ConfigError
 from tofprox.method._params import BinDistanceMap, DetectionParams
 
-__all__ = ["TofproxParams", "FEATURES", "PLANAR_MAP", "PLANAR_MAP_GAUSSIAN", "ablation_variants"]
+__all__ = ["TofproxParams", "FEATURES", "PLANAR_MAP", "PLANAR_MAP_GAUSSIAN", "ZONE_PLANAR_MAPS",
+           "ZONE_PLANAR_MAPS_GAUSSIAN", "ablation_variants", "detection_zone"]
+
+#: 0-based index of the centre zone (sensor channel 5), the zone a model that names no channel
+#: is taken to be.
+CENTRE_ZONE = 4
 
 #: The bin->distance map fitted on the UW planar set (ProximityPlanarRecovery, centre zone,
 #: 141 frames at 0.05-0.40 m, integer peak of the preprocessed, trimmed histogram): 5-fold
@@ -45,6 +50,39 @@ PLANAR_MAP = BinDistanceMap(slope_m_per_bin=0.013831553, intercept_m=-0.17179881
 #: of ``subbin_position``): 5-fold cross-validated MAE 1.14 mm, bias +0.00 mm (the paper's map
 #: with that peak: MAE 7.96 mm, bias -7.96 mm). Reproduced by tests/method/test_tofprox_distance.py.
 PLANAR_MAP_GAUSSIAN = BinDistanceMap(slope_m_per_bin=0.013842449, intercept_m=-0.173747626)
+
+#: Zone z's own map (index = 0-based zone = sensor channel - 1), fitted the same way on zone z's
+#: histograms of the same 141 planar captures, integer peak. Truth is the plane's distance D: the
+#: distance from the sensor to the plane's closest point (the eval's truth, the object's closest
+#: point). An outer zone sees the plane at a slant, so its peak moves ~1-3 % more per metre than
+#: the centre zone's and starts from its own zero; the data separate the two (a per-zone slope
+#: cross-validates better than the centre's slope with a per-zone intercept, by up to 1.8 mm), so
+#: slope and intercept are both per zone. Centre zone (4) = PLANAR_MAP. Figures: docs/sensor.md.
+ZONE_PLANAR_MAPS = (
+    BinDistanceMap(0.013612726, -0.166486555),
+    BinDistanceMap(0.013772617, -0.164931111),
+    BinDistanceMap(0.013713211, -0.164999831),
+    BinDistanceMap(0.013526072, -0.169750266),
+    PLANAR_MAP,
+    BinDistanceMap(0.013939516, -0.177367592),
+    BinDistanceMap(0.013586503, -0.170839385),
+    BinDistanceMap(0.013486712, -0.176636208),
+    BinDistanceMap(0.013392910, -0.174602626),
+)
+
+#: The same per-zone fits with the 3-point Gaussian peak; centre zone (4) = PLANAR_MAP_GAUSSIAN.
+#: Both tables are reproduced from the data by tests/method/test_zone_distance_maps.py.
+ZONE_PLANAR_MAPS_GAUSSIAN = (
+    BinDistanceMap(0.013672153, -0.169695945),
+    BinDistanceMap(0.013820433, -0.167640364),
+    BinDistanceMap(0.013722501, -0.166604789),
+    BinDistanceMap(0.013548007, -0.171641169),
+    PLANAR_MAP_GAUSSIAN,
+    BinDistanceMap(0.013963711, -0.179729215),
+    BinDistanceMap(0.013652784, -0.174079106),
+    BinDistanceMap(0.013503297, -0.178472693),
+    BinDistanceMap(0.013417100, -0.176444226),
+)
 
 #: The per-frame feature switches, in ablation order.
 FEATURES = ("displacement", "interpolation_variance", "excess_peak", "subbin_position",
@@ -64,6 +102,8 @@ class TofproxParams:
         feature switches (module docstring).
     levels : quantile levels of the displacement interpolation (per node profile).
     k_of_n : ``(k, n)`` of the stream filter; ``(1, 1)`` = no filtering.
+    zone : 0-based zone (0..8) whose planar map is read; None = the model's channel
+        (``metadata["channel"]`` - 1), or the centre zone for a model that names none.
     """
 
     base: DetectionParams = field(default_factory=DetectionParams)
@@ -76,6 +116,7 @@ class TofproxParams:
     planar_map: bool = True
     levels: int = 128
     k_of_n: tuple[int, int] = (1, 1)
+    zone: int | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.base, dict):
@@ -92,6 +133,8 @@ class TofproxParams:
             raise ConfigError(f"k_of_n = ({k}, {n}) needs 1 <= k <= n",
                               "e.g. (2, 3): two detecting frames among the last three")
         object.__setattr__(self, "k_of_n", (k, n))
+        if self.zone is not None and not (isinstance(self.zone, int) and 0 <= self.zone < 9):
+            raise ConfigError(f"zone must be 0..8 (sensor channel - 1), got {self.zone!r}")
 
     @property
     def bin_to_distance(self) -> BinDistanceMap:
@@ -100,6 +143,13 @@ class TofproxParams:
         if not self.planar_map:
             return self.base.bin_to_distance
         return PLANAR_MAP_GAUSSIAN if self.subbin_position else PLANAR_MAP
+
+    def distance_map(self, zone: int) -> BinDistanceMap:
+        """The map of 0-based ``zone`` (0..8): with ``planar_map``, that zone's own planar fit
+        (:data:`ZONE_PLANAR_MAPS_GAUSSIAN` / :data:`ZONE_PLANAR_MAPS`), else the base's map."""
+        if not self.planar_map:
+            return self.base.bin_to_distance
+        return (ZONE_PLANAR_MAPS_GAUSSIAN if self.subbin_position else ZONE_PLANAR_MAPS)[zone]
 
     @property
     def peak_method(self) -> str:
@@ -120,6 +170,20 @@ class TofproxParams:
 
     def features_on(self) -> tuple[str, ...]:
         return tuple(f for f in FEATURES if getattr(self, f))
+
+
+def detection_zone(model, zone: int | None = None) -> int:
+    """The 0-based zone a detector on ``model`` watches: ``zone`` if given, else the model's
+    ``metadata["channel"]`` - 1 (sensor channels 1..9 are zones 0..8), else the centre zone."""
+    if zone is not None:
+        return int(zone)
+    channel = getattr(model, "metadata", {}).get("channel")
+    if channel is None:
+        return CENTRE_ZONE
+    if not 1 <= int(channel) <= 9:
+        raise ConfigError(f"the model is of sensor channel {channel}, not a zone (1..9)",
+                          "build the model from a zone's channel (channel 5 = centre zone)")
+    return int(channel) - 1
 
 
 def ablation_variants(base: DetectionParams | None = None) -> dict[str, TofproxParams]:
