@@ -36,7 +36,8 @@ from tofprox.method._interpolate import (DelaunayInterpolator, GridSpec, KuhnInt
                                          NearestInterpolator)
 from tofprox.method._model import MODEL_FORMAT_VERSION, ReferenceModel
 from tofprox.method._params import BinDistanceMap, DetectionParams
-from tofprox.method._planar import format_planar_report, planar_distance_report
+from tofprox.method._planar import (format_planar_report, format_zone_map_report, planar_distance_report,
+                                    zone_map_report)
 from tofprox.method._preprocess import kde_density, kde_mode, remove_ambient
 from tofprox.method._select import DEFAULT_DETECTOR, DETECTORS, make_detector
 from tofprox.method._temporal import (LATENCY_PRESETS, FilteredDetection, KOfN, KOfNDetector, k_of_n,
@@ -88,6 +89,8 @@ __all__ = [
     "cross_validate_bin_distance",
     "fit_bin_distance",
     "format_planar_report",
+    "format_zone_map_report",
+    "zone_map_report",
     "kde_density",
     "kde_mode",
     "peak_positions",

@@ -48,13 +48,16 @@ def peak_positions(hists, params: DetectionParams | None = None, subbin_peak: st
     return pos + w0
 
 
-def fit_bin_distance(bins, distances_m) -> BinDistanceMap:
-    """Least-squares affine map ``distance_m = slope * bin + intercept`` from pairs (bin, metres)."""
+def fit_bin_distance(bins, distances_m, slope_m_per_bin: float | None = None) -> BinDistanceMap:
+    """Least-squares affine map ``distance_m = slope * bin + intercept`` from pairs (bin, metres);
+    with ``slope_m_per_bin`` given, only the intercept is fitted (a shared slope)."""
     b = np.asarray(bins, dtype=np.float64).ravel()
     d = np.asarray(distances_m, dtype=np.float64).ravel()
     if b.shape != d.shape or len(b) < 2 or np.ptp(b) == 0:
         raise InvalidInputError(f"need >= 2 pairs of (bin, distance) with distinct bins, got {b.shape} and {d.shape}",
                                 "capture targets at several distances")
+    if slope_m_per_bin is not None:
+        return BinDistanceMap(float(slope_m_per_bin), float(np.mean(d - slope_m_per_bin * b)))
     A = np.stack([b, np.ones_like(b)], axis=1)
     (slope, intercept), *_ = np.linalg.lstsq(A, d, rcond=None)
     return BinDistanceMap(float(slope), float(intercept))
@@ -83,12 +86,13 @@ class DistanceFitReport:
                 f"RMSE {self.rmse_m * 1e3:.2f} mm, bias {self.bias_m * 1e3:+.2f} mm")
 
 
-def cross_validate_bin_distance(bins, distances_m, k: int = 5, rng: np.random.Generator | None = None
-                                ) -> DistanceFitReport:
+def cross_validate_bin_distance(bins, distances_m, k: int = 5, rng: np.random.Generator | None = None,
+                                slope_m_per_bin: float | None = None) -> DistanceFitReport:
     """Fit the map and estimate its error by k-fold cross-validation.
 
     Folds are a random permutation (``rng``) if given, else interleaved (pair i goes to fold i % k),
-    which keeps every fold spread over the whole distance range.
+    which keeps every fold spread over the whole distance range. ``slope_m_per_bin``: fit the
+    intercept only (:func:`fit_bin_distance`).
     """
     b = np.asarray(bins, dtype=np.float64).ravel()
     d = np.asarray(distances_m, dtype=np.float64).ravel()
@@ -100,9 +104,9 @@ def cross_validate_bin_distance(bins, distances_m, k: int = 5, rng: np.random.Ge
     fold_mae = []
     for test in folds:
         train = np.setdiff1d(order, test)
-        m = fit_bin_distance(b[train], d[train])
+        m = fit_bin_distance(b[train], d[train], slope_m_per_bin)
         pred[test] = m.distance_m(b[test])
         fold_mae.append(float(np.abs(pred[test] - d[test]).mean()))
     err = pred - d
-    return DistanceFitReport(fit_bin_distance(b, d), np.array(fold_mae), float(np.abs(err).mean()),
+    return DistanceFitReport(fit_bin_distance(b, d, slope_m_per_bin), np.array(fold_mae), float(np.abs(err).mean()),
                              float(np.sqrt((err ** 2).mean())), float(err.mean()))

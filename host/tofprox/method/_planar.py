@@ -17,13 +17,16 @@ from tofprox.method._distance_fit import cross_validate_bin_distance, fit_bin_di
 from tofprox.method._params import BinDistanceMap, DetectionParams
 from tofprox.method._tofprox_params import CENTRE_ZONE
 
-__all__ = ["planar_distance_report", "CENTRE_ZONE", "EVAL_RANGE_M", "PEAK_METHODS"]
+__all__ = ["planar_distance_report", "zone_map_report", "format_zone_map_report", "CENTRE_ZONE",
+           "EVAL_RANGE_M", "PEAK_METHODS", "ZONE_PEAK_METHODS"]
 
 #: Evaluation range of the headline figures (m): below 5 cm the plane's peak lies in or before
 #: the trimmed-away bins and the centre zone has few counts (sensor-model.md §11).
 EVAL_RANGE_M = (0.05, 0.40)
 #: Peak estimators reported (``DetectionParams.subbin_peak`` values).
 PEAK_METHODS = ("none", "parabolic", "gaussian", "spline")
+#: Peak estimators of tofprox's per-zone maps (integer peak and ``subbin_position``).
+ZONE_PEAK_METHODS = ("none", "gaussian")
 
 
 def _mae_bias(pred: np.ndarray, truth: np.ndarray) -> tuple[float, float]:
@@ -114,4 +117,64 @@ def format_planar_report(report: dict) -> str:
         lines.append(f"    fitted ({m}): {mp['slope_m_per_bin']:.6f} m/bin, {mp['intercept_m']:+.5f} m")
     for m in PEAK_METHODS:
         lines.append(f"  centre zone, peak {m}: {report['cv'][m]}")
+    return "\n".join(lines)
+
+
+def zone_map_report(path: str | Path | None = None, params: DetectionParams | None = None,
+                    eval_range_m: tuple[float, float] = EVAL_RANGE_M) -> dict:
+    """Each zone's own bin->metre map on the planar set, against the centre zone's map.
+
+    Truth is the plane's distance (the sensor's distance to the plane's closest point). Per peak
+    method (:data:`ZONE_PEAK_METHODS`) and zone z (0..8): ``n`` frames in range with counts;
+    ``centre_map`` MAE/bias of the centre zone's fitted map (:data:`~tofprox.method.PLANAR_MAP` /
+    ``PLANAR_MAP_GAUSSIAN``) read on zone z's peaks; ``cv`` the 5-fold
+    :class:`~tofprox.method.DistanceFitReport` of zone z's own map (slope and intercept);
+    ``held_out`` that map fitted on the even-indexed frames, scored on the odd ones;
+    ``shared_slope_cv`` 5-fold CV of the centre map's slope with zone z's own intercept (does
+    the zone need its own slope, or only its own zero?). ``report[m]["zones"][z]["cv"].mapping``
+    are the fits of :data:`~tofprox.method.ZONE_PLANAR_MAPS` / ``ZONE_PLANAR_MAPS_GAUSSIAN``.
+    """
+    from tofprox.datasets.uw_json import PLANAR_SET, load_uw_json, shared_external_dir
+    from tofprox.method._tofprox_params import PLANAR_MAP, PLANAR_MAP_GAUSSIAN
+
+    params = params or DetectionParams()
+    caps = load_uw_json(path or shared_external_dir() / PLANAR_SET)
+    truth = caps.ground_truth_m
+    lo, hi = eval_range_m
+    w0, w1 = params.window
+    report: dict = {"eval_range_m": eval_range_m, "n_frames": len(caps)}
+    for m, centre_map in zip(ZONE_PEAK_METHODS, (PLANAR_MAP, PLANAR_MAP_GAUSSIAN)):
+        zones = []
+        for z in range(caps.zones.shape[1]):
+            H = caps.zones[:, z]
+            sel = (truth >= lo - 1e-9) & (truth <= hi + 1e-9) & (np.ptp(H[:, w0:w1 + 1], axis=1) > 0)
+            pk, d = peak_positions(H[sel], params, subbin_peak=m), truth[sel]
+            mae, bias = _mae_bias(centre_map.distance_m(pk), d)
+            train, test = np.arange(len(d))[0::2], np.arange(len(d))[1::2]
+            half = fit_bin_distance(pk[train], d[train])
+            ho_mae, ho_bias = _mae_bias(half.distance_m(pk[test]), d[test])
+            zones.append({"n": int(sel.sum()), "centre_map": {"mae_m": mae, "bias_m": bias},
+                          "cv": cross_validate_bin_distance(pk, d, k=5),
+                          "held_out": {"mae_m": ho_mae, "bias_m": ho_bias, "map": half.to_dict()},
+                          "shared_slope_cv": cross_validate_bin_distance(
+                              pk, d, k=5, slope_m_per_bin=centre_map.slope_m_per_bin)})
+        report[m] = {"centre_map": centre_map.to_dict(), "zones": zones}
+    return report
+
+
+def format_zone_map_report(report: dict) -> str:
+    """A Markdown table per peak method of :func:`zone_map_report` (mm)."""
+    lo, hi = report["eval_range_m"]
+    lines = [f"Per-zone maps on the UW planar set ({report['n_frames']} frames, scored {lo:.3f}-{hi:.3f} m)"]
+    for m in ZONE_PEAK_METHODS:
+        lines += ["", f"peak {m}:", "",
+                  "| zone | n | zone map (m/bin, m) | 5-fold CV MAE / bias | even/odd MAE / bias "
+                  "| centre map MAE / bias | centre slope + own intercept, CV MAE |",
+                  "|---|---:|---|---:|---:|---:|---:|"]
+        for z, e in enumerate(report[m]["zones"]):
+            cv, ho, cm, ss = e["cv"], e["held_out"], e["centre_map"], e["shared_slope_cv"]
+            lines.append(f"| {z} | {e['n']} | {cv.mapping.slope_m_per_bin:.6f} · bin {cv.mapping.intercept_m:+.5f} "
+                         f"| {cv.mae_m * 1e3:.2f} / {cv.bias_m * 1e3:+.2f} | {ho['mae_m'] * 1e3:.2f} / "
+                         f"{ho['bias_m'] * 1e3:+.2f} | {cm['mae_m'] * 1e3:.2f} / {cm['bias_m'] * 1e3:+.2f} "
+                         f"| {ss.mae_m * 1e3:.2f} |")
     return "\n".join(lines)
