@@ -64,9 +64,12 @@ def test_fusion_is_the_closest_of_each_zone_alone(ctx, detector):
         for t, c in ((1e-3, 4), (1e-1, 2)):
             params = {"t": t, "c": c, "interpolation": "kuhn"}
             fused = ctx.detect_zones(caps, detector=detector, t=t, c=c)
-            # Each zone on its own, through the one-zone path with that zone's model and frames.
+            # Each zone on its own, through the one-zone path with that zone's model and frames
+            # (tofprox's detector with that zone's bin->metre map).
             alone = [bridge.detect(models[z], calibs[z], caps.zones[:, z], caps.scen.q, params,
-                                   detector=detector) for z in range(9)]
+                                   detector=detector,
+                                   variant=TofproxParams(zone=z) if detector == "tofprox" else None)
+                     for z in range(9)]
             d = np.stack([a["distance_m"] for a in alone], axis=1)
             any_zone = np.isfinite(d).any(axis=1)
             np.testing.assert_array_equal(fused["detected"], any_zone)
