@@ -138,3 +138,15 @@ def test_evaluation_fusion_reads_each_zones_map(frames):
     np.testing.assert_array_equal(fused["zone"], per_zone.argmin(axis=1))
     paper = bridge.detect_zones(models, {z: None for z in range(9)}, zones, q, {"calibrate": False})
     np.testing.assert_array_equal(paper["zone"], np.zeros(len(q), dtype=int))   # one map: a tie, zone 0
+
+
+def test_a_saved_zone_model_keeps_its_zone(frames, tmp_path):
+    from tofprox.method import ReferenceModel
+
+    model, H, q = frames
+    path = with_channel(model, 8).save(tmp_path / "zone7.npz")     # channel 8 = zone 7
+    det = TofproxDetector(ReferenceModel.load(path), TofproxParams(base=PARAMS))
+    assert det.zone == 7
+    pos = positions(det.detect(H, q))
+    np.testing.assert_allclose(det.detect(H, q).distance_m, ZONE_PLANAR_MAPS_GAUSSIAN[7].distance_m(pos),
+                               rtol=1e-12)
