@@ -36,14 +36,15 @@ from tofprox.method._interpolate import (DelaunayInterpolator, GridSpec, KuhnInt
                                          NearestInterpolator)
 from tofprox.method._model import MODEL_FORMAT_VERSION, ReferenceModel
 from tofprox.method._params import BinDistanceMap, DetectionParams
-from tofprox.method._planar import format_planar_report, planar_distance_report
+from tofprox.method._planar import (format_planar_report, format_zone_map_report, planar_distance_report,
+                                    zone_map_report)
 from tofprox.method._preprocess import kde_density, kde_mode, remove_ambient
 from tofprox.method._select import DEFAULT_DETECTOR, DETECTORS, make_detector
 from tofprox.method._temporal import (LATENCY_PRESETS, FilteredDetection, KOfN, KOfNDetector, k_of_n,
                                      parse_k_of_n)
 from tofprox.method._tofprox import TofproxDetector
-from tofprox.method._tofprox_params import (FEATURES, PLANAR_MAP, PLANAR_MAP_GAUSSIAN, TofproxParams,
-                                            ablation_variants)
+from tofprox.method._tofprox_params import (FEATURES, PLANAR_MAP, PLANAR_MAP_GAUSSIAN, ZONE_PLANAR_MAPS,
+                                            ZONE_PLANAR_MAPS_GAUSSIAN, TofproxParams, ablation_variants)
 from tofprox.method._validate import InvalidInputError
 from tofprox.method._zones import N_ZONES, FusedBatch, FusedDetection, ZoneFusion
 
@@ -61,6 +62,8 @@ __all__ = [
     "ZoneFusion",
     "PLANAR_MAP",
     "PLANAR_MAP_GAUSSIAN",
+    "ZONE_PLANAR_MAPS",
+    "ZONE_PLANAR_MAPS_GAUSSIAN",
     "TofproxDetector",
     "TofproxParams",
     "ablation_variants",
@@ -86,6 +89,8 @@ __all__ = [
     "cross_validate_bin_distance",
     "fit_bin_distance",
     "format_planar_report",
+    "format_zone_map_report",
+    "zone_map_report",
     "kde_density",
     "kde_mode",
     "peak_positions",
