@@ -134,6 +134,12 @@ def interleaved_best(jobs: dict, passes: int) -> dict:
     return best
 
 
+def _same_segments(a, b) -> bool:
+    """Same bins (first, last, peak) and positions within 1e-6 bin / distances within 1e-6 m."""
+    return (len(a) == len(b) and all(x[:3] == y[:3] for x, y in zip(a, b))
+            and all(np.allclose(x[3:], y[3:], rtol=0, atol=1e-6) for x, y in zip(a, b)))
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=20000, help="frames in the batched run")
@@ -165,9 +171,11 @@ def main() -> int:
     ours = det.detect(H[:n_chk], Q[:n_chk]).distance_m
     theirs = np.array([np.nan if (d := naive.detect(H[i], Q[i])) is None else d for i in range(n_chk)])
     agree = float(np.mean((np.isnan(ours) & np.isnan(theirs)) | np.isclose(ours, theirs)))
-    # tofprox's single-frame path against its batch (the same segments, frame by frame).
+    # tofprox's single-frame path against its batch (the same segments, frame by frame; the
+    # sub-bin positions round differently in the two paths, so they agree to 1e-6 bin).
     tof_rows = tof.detect(H[:n_chk], Q[:n_chk]).segments
-    tof_agree = float(np.mean([tof.detect(H[i], Q[i]).segments == tof_rows[i] for i in range(n_chk)]))
+    tof_agree = float(np.mean([_same_segments(tof.detect(H[i], Q[i]).segments, tof_rows[i])
+                               for i in range(n_chk)]))
 
     det.detect(H[:1000], Q[:1000])                                     # warm-up
     tof.detect(H[:1000], Q[:1000])

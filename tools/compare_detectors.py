@@ -92,7 +92,8 @@ def _scattered(qall, hists, label):
 
 def nine_zones(args) -> int:
     """Centre zone alone vs nine zones fused, both detectors, on the 3x3 map."""
-    from tofprox.method import DetectionParams, ReferenceModel, ZoneFusion, calibrate, make_detector
+    from tofprox.method import (DetectionParams, ReferenceModel, TofproxParams, ZoneFusion, calibrate,
+                                make_detector)
     from tofprox.sim import (REFERENCE_GRID, PowerState, SimScene, SimWorld, random_grid_q,
                              random_placement, reference_grid, sample_counts)
 
@@ -127,7 +128,9 @@ def nine_zones(args) -> int:
     print(f"{'detector':<40}{'FPR':>8}{'TPR':>8}{'MAE mm':>9}")
     base = DetectionParams()
     for name in ("paper", "tofprox"):
-        dets = {z: make_detector(name, models[z], base, cals[z]) for z in range(9)}
+        # tofprox's zone z reads zone z's planar distance map; the paper's map is one for all.
+        dets = {z: make_detector(name, models[z], TofproxParams(base=base, zone=z) if name == "tofprox" else base,
+                                 cals[z]) for z in range(9)}
         centre = dets[4]
         for label, run in ((f"{name}, centre zone", lambda H, Q: centre.detect(H[:, 4], Q)),
                            (f"{name}, 9 zones fused", ZoneFusion(dets).detect)):
