@@ -94,6 +94,9 @@ def test_adaptive_sweep_kill_and_resume(tmp_path, small_config):
     assert 27 < len(before) < 60 and len(rounds_before) >= 2
 
     assert main(["sweep", "--config", str(cfg), "-o", str(out), *adaptive]) == 1     # exists
+    killed_model = tmp_path / "killed.npz"
+    assert main(["build-model", str(out), "-o", str(killed_model)]) == 1           # unfinished
+    assert not killed_model.exists()
     assert main(["sweep", "--config", str(cfg), "-o", str(out), "--resume", *adaptive]) == 0
 
     with CaptureStore(out, readonly=True) as st:
@@ -121,6 +124,13 @@ def test_adaptive_sweep_kill_and_resume(tmp_path, small_config):
     assert main(["sweep", "--config", str(cfg), "-o", str(out), "--resume", *adaptive]) == 0  # no-op
     with CaptureStore(out, readonly=True) as st:
         assert len(st) == 60
+    # The finished adaptive store builds a model from the command line too: the scattered
+    # model of exactly its stored poses.
+    built = tmp_path / "adaptive.npz"
+    assert main(["build-model", str(out), "-o", str(built)]) == 0
+    cli_model = ReferenceModel.load(built)
+    assert cli_model.grid is None and cli_model.J.shape == (60, 3)
+    np.testing.assert_array_equal(cli_model.M, model.M)
 
 
 def test_budget_needs_adaptive_and_must_be_positive(tmp_path, small_config, capsys):

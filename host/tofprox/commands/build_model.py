@@ -34,6 +34,30 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def _check_complete(store, store_path: Path, n: int) -> None:
+    """Refuse an unfinished sweep: a grid sweep needs every grid pose, an adaptive one
+    (``--adaptive``) its budget's poses with its last planned round captured."""
+    from tofprox.errors import ConfigError
+
+    grid_n = 1
+    for c in store.meta["grid"]["count"]:
+        grid_n *= int(c)
+    fix = "complete it with 'tofprox sweep --config ... --resume'"
+    if store.meta.get("adaptive_sweep"):
+        state = store.meta.get("adaptive") or {}
+        want = min(int(state.get("budget", grid_n)), grid_n)
+        rounds = state.get("rounds") or [[]]
+        if n < want or not set(rounds[-1]) <= store.completed():
+            raise ConfigError(f"{store_path} holds {n} of the adaptive sweep's {want} poses: "
+                              "the sweep is incomplete", fix + " --adaptive")
+        return
+    if n < grid_n:
+        missing = sorted(set(range(grid_n)) - store.completed())
+        raise ConfigError(f"{store_path} holds {n} of {grid_n} poses: the sweep is "
+                          f"incomplete (missing pose {missing[0]}"
+                          + (f" and {len(missing) - 1} more)" if len(missing) > 1 else ")"), fix)
+
+
 def run(args: argparse.Namespace) -> int:
     from tofprox.errors import ConfigError
     from tofprox.method import ReferenceModel
@@ -51,15 +75,7 @@ def run(args: argparse.Namespace) -> int:
                or store_path.with_suffix(".npz"))
     with CaptureStore(store_path, readonly=True) as store:
         n = len(store)
-        grid_n = 1
-        for c in store.meta["grid"]["count"]:
-            grid_n *= int(c)
-        if n < grid_n:
-            missing = sorted(set(range(grid_n)) - store.completed())
-            raise ConfigError(f"{store_path} holds {n} of {grid_n} poses: the sweep is "
-                              f"incomplete (missing pose {missing[0]}"
-                              + (f" and {len(missing) - 1} more)" if len(missing) > 1 else ")"),
-                              "complete it with 'tofprox sweep --config ... --resume'")
+        _check_complete(store, store_path, n)
         wanted = args.channels or [c for c in store.channels
                                    if c in ZONES or c == store.detection_channel]
         for c in wanted:

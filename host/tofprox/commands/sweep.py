@@ -97,8 +97,11 @@ def _check_resume(store, meta: dict) -> None:
                 f"(stored {stored!r}, now {meta.get(key)!r})", hint)
 
 
-def _print_estimate(plan, robot, done: set[int]) -> None:
-    """The duration estimate, with moves slowed by the controller's speed slider if it has one."""
+def _print_estimate(plan, robot, done: set[int], budget: int | None = None) -> None:
+    """The duration estimate, with moves slowed by the controller's speed slider if it has one.
+
+    ``budget``: an adaptive sweep's pose budget; its poses are not known in advance, so the
+    estimate is the grid's remaining time scaled to the budget's remaining poses."""
     fraction = 1.0
     if hasattr(robot, "speed_fraction"):
         fraction = float(robot.speed_fraction())
@@ -107,6 +110,9 @@ def _print_estimate(plan, robot, done: set[int]) -> None:
                              "raise the speed slider on the teach pendant, then rerun")
     todo = plan.grid.n_poses - len(done)
     est = plan.estimate_s(robot.joint_state().q, skip=done, speed_fraction=fraction)
+    if budget is not None and todo:
+        left = max(min(budget, plan.grid.n_poses) - len(done), 0)
+        est, todo = est * left / todo, left
     slow = f" (moves at {fraction:.0%} speed: the pendant's speed slider)" if fraction < 1 else ""
     eprint(f"sweep: {todo} poses to do, estimated {est:.0f} s{slow}")
 
@@ -182,7 +188,8 @@ def run_from_settings(s: Settings) -> int:
         else:
             store = CaptureStore.create(out, meta)
         with store:
-            _print_estimate(plan, b.robot, store.completed())
+            _print_estimate(plan, b.robot, store.completed(),
+                            adaptive.budget if adaptive is not None else None)
             t0 = time.monotonic()
             sim_t0 = b.clock.now()
             latency = b.transport_latency_s(cfg.i2c_khz, settings.recorded[0])
