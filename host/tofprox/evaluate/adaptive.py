@@ -83,15 +83,11 @@ def _score_model(ctx: "Context", model: Any, pos: Any, neg: Any, detector: str) 
     """Centre-zone ``detector`` on the scattered ``model`` (Delaunay): matched point on the
     robot-only captures ``neg``, then TPR and distance MAE (cm) on the object captures ``pos``."""
     from tofprox.evaluate.experiments import MATCHED_FPR, matched_operating_point
-    from tofprox.evaluate.metrics import mean_abs_error, rate
+    from tofprox.evaluate.side_by_side import score_at
 
     kw = {"detector": detector, "interpolation": "delaunay"}
     chosen, _ = matched_operating_point(ctx, model, neg, MATCHED_FPR, **kw)
-    tc = {"t": chosen["t"], "c": chosen["c"]}
-    hit = ctx.detect(pos, model, **kw, **tc)
-    mae = mean_abs_error(hit["distance_m"], pos.truth_m)
-    return {**tc, "reached": chosen["reached"], "fpr": rate(ctx.detect(neg, model, **kw, **tc)["detected"]),
-            "tpr": rate(hit["detected"]), "mae_cm": {k: (v * 100 if k != "n" else v) for k, v in mae.items()}}
+    return score_at(chosen, lambda caps, **tc: ctx.detect(caps, model, **kw, **tc), pos, neg)[0]
 
 
 def adaptive_target(numbers: dict[str, Any]) -> dict[str, dict[str, Any]]:

@@ -16,7 +16,7 @@ import numpy as np
 
 from tofprox.evaluate import bridge
 from tofprox.evaluate.context import Captures, Context
-from tofprox.evaluate.metrics import binned_rate, mean_abs_error, rate
+from tofprox.evaluate.metrics import binned_rate, in_cm, mean_abs_error, rate
 
 __all__ = ["EXPERIMENT_FUNCS"]
 
@@ -135,10 +135,8 @@ def distance(ctx: Context) -> Result:
     blind = ctx.cfg["distance"]["baseline_blind_spot_cm"] / 100
     reported = np.isfinite(best)
     numbers = {
-        "ours_cm": {k: (v * 100 if k != "n" else v)
-                    for k, v in mean_abs_error(ours, truth).items()},
-        "baseline_cm": {k: (v * 100 if k != "n" else v)
-                        for k, v in mean_abs_error(best, truth).items()},
+        "ours_cm": in_cm(mean_abs_error(ours, truth)),
+        "baseline_cm": in_cm(mean_abs_error(best, truth)),
         "baseline_max_cm": float(np.nanmax(best) * 100) if reported.any() else math.nan,
         "baseline_share_within_blind_spot": rate(best[reported] <= blind),
         "n_truth_beyond_blind_spot": int((truth > blind).sum()),

@@ -59,3 +59,8 @@ def mean_abs_error(estimate: np.ndarray, truth: np.ndarray) -> dict:
         return {"mae": math.nan, "median": math.nan, "bias": math.nan, "n": 0}
     return {"mae": float(err.mean()), "median": float(np.median(err)),
             "bias": float(np.mean(estimate[ok] - truth[ok])), "n": int(err.size)}
+
+
+def in_cm(mae: dict) -> dict:
+    """:func:`mean_abs_error` of metres in centimetres (``n`` unchanged)."""
+    return {k: (v * 100 if k != "n" else v) for k, v in mae.items()}

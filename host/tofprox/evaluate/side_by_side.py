@@ -33,7 +33,7 @@ import numpy as np
 from tofprox.evaluate.adaptive import adaptive_rows, adaptive_target
 from tofprox.evaluate.context import Captures, Context
 from tofprox.evaluate.experiments import MATCHED_FPR
-from tofprox.evaluate.metrics import mean_abs_error, rate
+from tofprox.evaluate.metrics import in_cm, mean_abs_error, rate
 from tofprox.evaluate.rows import Row, matched_point, rows, runner
 
 __all__ = ["side_by_side", "targets", "TARGETS"]
@@ -47,23 +47,25 @@ TARGET_PAIRS = (("tofprox, 9 zones vs paper", "tofprox, 9 zones", "paper"),
                 ("tofprox (centre zone) vs paper", "tofprox", "paper"))
 
 
-def _cm(mae: dict[str, float]) -> dict[str, float]:
-    return {k: (v * 100 if k != "n" else v) for k, v in mae.items()}
-
-
 def _score(ctx: Context, row: Row, pos: Captures, neg: Captures, subsample: int = 1,
            key: str = "robot_only", c_values: list | None = None, variant: Any = None,
            variant_label: str = "") -> dict[str, Any]:
     """Matched point on ``neg`` (robot only), then TPR and distance MAE on ``pos`` there."""
     chosen = matched_point(ctx, row, neg, subsample, key, c_values, variant, variant_label)
-    tc = {"t": chosen["t"], "c": chosen["c"]}
-    run = runner(ctx, row, subsample, variant=variant)
-    hit = run(pos, **tc)
-    out = {**tc, "reached": chosen["reached"], "fpr": rate(run(neg, **tc)["detected"]),
-           "tpr": rate(hit["detected"]), "mae_cm": _cm(mean_abs_error(hit["distance_m"], pos.truth_m))}
+    out, hit = score_at(chosen, runner(ctx, row, subsample, variant=variant), pos, neg)
     if "zone" in hit:
         out["by_zone"] = _by_zone(hit, pos.truth_m)
     return out
+
+
+def score_at(chosen: dict[str, Any], run: Any, pos: Captures, neg: Captures) -> tuple[dict, dict]:
+    """``(row, hits)`` at the matched point ``chosen``: its t, c and whether it reached the
+    target, FPR on ``neg``, TPR and distance MAE (cm) on ``pos``; ``run(caps, t=, c=)`` detects."""
+    tc = {"t": chosen["t"], "c": chosen["c"]}
+    hit = run(pos, **tc)
+    return ({**tc, "reached": chosen["reached"], "fpr": rate(run(neg, **tc)["detected"]),
+             "tpr": rate(hit["detected"]), "mae_cm": in_cm(mean_abs_error(hit["distance_m"], pos.truth_m))},
+            hit)
 
 
 def _by_zone(hit: dict[str, np.ndarray], truth_m: np.ndarray) -> dict[str, Any]:
@@ -77,8 +79,8 @@ def _by_zone(hit: dict[str, np.ndarray], truth_m: np.ndarray) -> dict[str, Any]:
     return {"detections_per_zone": [int((zone == z).sum()) for z in range(N_ZONES)],
             "centre_zone_tpr": rate(per[:, CENTRE_ZONE]),
             "only_outer_zones": rate(hit["detected"] & ~per[:, CENTRE_ZONE]),
-            "mae_cm_centre": _cm(mean_abs_error(np.where(centre, hit["distance_m"], np.nan), truth_m)),
-            "mae_cm_outer": _cm(mean_abs_error(np.where(outer, hit["distance_m"], np.nan), truth_m))}
+            "mae_cm_centre": in_cm(mean_abs_error(np.where(centre, hit["distance_m"], np.nan), truth_m)),
+            "mae_cm_outer": in_cm(mean_abs_error(np.where(outer, hit["distance_m"], np.nan), truth_m))}
 
 
 def _temporal(ctx: Context, scored: dict[str, dict], specs: dict[str, Row]) -> dict[str, Any]:
