@@ -22,12 +22,11 @@ import numpy as np
 
 from tofprox.errors import ConfigError
 from tofprox.model_meta import model_store_meta
+from tofprox.zones import ZONES
 
 __all__ = ["ZONES", "zone_model_dir", "zone_model_path", "available_zones", "load_zone_models",
            "model_channel_of"]
 
-#: The nine zones of the 3x3 map: channels 1..9 (channel 0 is the reference).
-ZONES = tuple(range(1, 10))
 
 
 def zone_model_dir(model_path: Path) -> Path:

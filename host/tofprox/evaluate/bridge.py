@@ -15,14 +15,11 @@ import numpy as np
 
 from tofprox.evaluate.config import EvalConfig
 from tofprox.evaluate.scenarios import Scenarios, stream_rng
+from tofprox.zones import CENTRE_ZONE, N_ZONES
 
 __all__ = ["SimBackend", "build_model", "subsample_model", "save_model", "load_model", "calibrate",
            "detect", "detect_zones", "margins", "run_margins", "DetectorCache", "N_ZONES", "CENTRE_ZONE"]
 
-#: Zones of the 3x3 map (zone z = histogram channel z + 1) and the detection (centre) zone, which
-#: the one-zone rows and the paper's eight experiments read.
-N_ZONES = 9
-CENTRE_ZONE = 4
 
 
 class SimBackend:

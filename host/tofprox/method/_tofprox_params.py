@@ -32,13 +32,11 @@ from dataclasses import dataclass, field, replace
 
 from tofprox.errors import ConfigError
 from tofprox.method._params import BinDistanceMap, DetectionParams
+from tofprox.zones import CENTRE_ZONE
 
 __all__ = ["TofproxParams", "FEATURES", "PLANAR_MAP", "PLANAR_MAP_GAUSSIAN", "ZONE_PLANAR_MAPS",
            "ZONE_PLANAR_MAPS_GAUSSIAN", "ablation_variants", "detection_zone"]
 
-#: 0-based index of the centre zone (sensor channel 5), the zone a model that names no channel
-#: is taken to be.
-CENTRE_ZONE = 4
 
 #: The bin->distance map fitted on the UW planar set (ProximityPlanarRecovery, centre zone,
 #: 141 frames at 0.05-0.40 m, integer peak of the preprocessed, trimmed histogram): 5-fold

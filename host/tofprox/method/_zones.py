@@ -14,11 +14,10 @@ import numpy as np
 
 from tofprox.errors import ConfigError
 from tofprox.method._results import Detection, DetectionBatch
+from tofprox.zones import N_ZONES
 
 __all__ = ["ZoneFusion", "FusedDetection", "FusedBatch", "N_ZONES"]
 
-#: Zones of the TMF8820 3x3 map (zone z <-> histogram channel z + 1).
-N_ZONES = 9
 
 
 @dataclass(frozen=True)
